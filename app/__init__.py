@@ -1,0 +1,1 @@
+"""TrenchNav's command line and dashboard: a thin shell over `planners`."""

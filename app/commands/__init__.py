@@ -1,0 +1,1 @@
+"""Sub-commands of `trenchnav`, discovered by `app.cli` (one module each)."""
