@@ -1,0 +1,127 @@
+"""Pure geometry of the dashboard's map view: clicks to cells, and the batched grid mesh.
+
+The scene is in metres: cell (x, y) of the map (see `planners.grid` for the frame) is drawn as a unit quad
+of side `resolution` centred on ``(x * resolution, y * resolution, 0)``, on the ground plane z = 0. A click
+arrives as a ray (origin, direction) in world coordinates; the cell under it is where the ray meets the
+ground plane, rounded to the nearest cell centre. Nothing here touches viser, so it is tested without a
+browser.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from planners.grid import Cell, GridMap
+
+#: Colours (RGB, 0-255) of the cell kinds, after the paper's figures: white free, red known obstacles,
+#: grey unknown static obstacles, yellow dynamic obstacles; steps are shaded by height.
+COLOURS: dict[str, tuple[int, int, int]] = {
+    "free": (245, 245, 245),
+    "obstacle": (200, 40, 40),
+    "unknown": (140, 140, 140),
+    "step_low": (240, 200, 150),
+    "step_high": (120, 60, 10),
+    "dynamic": (240, 200, 0),
+    "start": (220, 0, 0),
+    "goal": (0, 170, 0),
+}
+
+#: Step heights at or above this are drawn in the darkest step colour (the paper's h_max is 0.30 m).
+STEP_SHADE_MAX_M = 0.35
+
+
+def ray_to_cell(
+    origin: Sequence[float], direction: Sequence[float], width: int, height: int, resolution: float
+) -> tuple[int, int] | None:
+    """The cell (x, y) whose square the ray hits on the ground plane z = 0, or None.
+
+    None when the ray is parallel to the plane, points away from it, is not finite, or lands outside the
+    map. Cell (x, y) covers [x - 0.5, x + 0.5) x [y - 0.5, y + 0.5) in grid units."""
+    ox, oy, oz = (float(v) for v in origin)
+    dx, dy, dz = (float(v) for v in direction)
+    if not all(math.isfinite(v) for v in (ox, oy, oz, dx, dy, dz)) or abs(dz) < 1e-12:
+        return None
+    t = -oz / dz
+    if t < 0:
+        return None
+    gx = (ox + t * dx) / resolution
+    gy = (oy + t * dy) / resolution
+    x, y = math.floor(gx + 0.5), math.floor(gy + 0.5)
+    if 0 <= x < width and 0 <= y < height:
+        return x, y
+    return None
+
+
+def cell_centre(cell: tuple[int, int], resolution: float, z: float = 0.0) -> np.ndarray:
+    """World position (metres) of a cell's centre."""
+    return np.array([cell[0] * resolution, cell[1] * resolution, z], dtype=np.float64)
+
+
+def quad_mesh() -> tuple[np.ndarray, np.ndarray]:
+    """A unit square in the xy plane centred on the origin, facing +z: (vertices (4,3), faces (2,3))."""
+    v = np.array([[-0.5, -0.5, 0.0], [0.5, -0.5, 0.0], [0.5, 0.5, 0.0], [-0.5, 0.5, 0.0]], dtype=np.float32)
+    f = np.array([[0, 1, 2], [0, 2, 3]], dtype=np.uint32)
+    return v, f
+
+
+def instance_positions(width: int, height: int, resolution: float) -> np.ndarray:
+    """Positions (N, 3) of the grid's instances, instance i = cell (i % width, i // width)."""
+    ys, xs = np.mgrid[0:height, 0:width]
+    pos = np.zeros((width * height, 3), dtype=np.float32)
+    pos[:, 0] = xs.ravel() * resolution
+    pos[:, 1] = ys.ravel() * resolution
+    return pos
+
+
+def instance_to_cell(index: int, width: int) -> tuple[int, int]:
+    return int(index % width), int(index // width)
+
+
+def cell_colours(gm: GridMap) -> np.ndarray:
+    """Per-instance colours (N, 3) uint8 of the grid mesh, instance order as `instance_positions`."""
+    out = np.empty((gm.height, gm.width, 3), dtype=np.uint8)
+    out[:] = COLOURS["free"]
+    out[gm.cells == Cell.OBSTACLE] = COLOURS["obstacle"]
+    out[gm.cells == Cell.UNKNOWN] = COLOURS["unknown"]
+    st = gm.cells == Cell.STEP
+    if st.any():
+        frac = np.clip(gm.heights[st] / STEP_SHADE_MAX_M, 0.0, 1.0)[:, None]
+        lo = np.array(COLOURS["step_low"], dtype=np.float64)
+        hi = np.array(COLOURS["step_high"], dtype=np.float64)
+        out[st] = np.round(lo + frac * (hi - lo)).astype(np.uint8)
+    return out.reshape(-1, 3)
+
+
+def axis_ticks(n: int) -> list[int]:
+    """Cell indices to label along an axis of n cells: every 5 (more on big maps), plus the last."""
+    step = 5 if n <= 40 else 10 if n <= 100 else 50 if n <= 500 else 100
+    ticks = list(range(0, n, step))
+    if ticks[-1] != n - 1:
+        ticks.append(n - 1)
+    return ticks
+
+
+def polyline_segments(points: np.ndarray, resolution: float, z: float) -> np.ndarray:
+    """A polyline (k, 2) in grid units as line segments (k-1, 2, 3) in metres at height z."""
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    if len(p) < 2:
+        return np.zeros((0, 2, 3), dtype=np.float32)
+    seg = np.zeros((len(p) - 1, 2, 3), dtype=np.float32)
+    seg[:, 0, :2] = p[:-1] * resolution
+    seg[:, 1, :2] = p[1:] * resolution
+    seg[:, :, 2] = z
+    return seg
+
+
+def look_down_camera(
+    width: int, height: int, resolution: float, fov_rad: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """A camera position and look-at point that show the whole map from straight above (slightly tilted
+    so that "up" on the screen is +y)."""
+    cx, cy = (width - 1) * resolution / 2, (height - 1) * resolution / 2
+    span = max(width, height) * resolution
+    dist = 0.62 * span / math.tan(fov_rad / 2)
+    return np.array([cx, cy - 0.02 * dist, dist]), np.array([cx, cy, 0.0])

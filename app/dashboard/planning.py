@@ -1,0 +1,260 @@
+"""Live planning for the dashboard: a debounced background worker, and the Table II style metrics table.
+
+`LatestWorker` runs one job at a time in its own thread. `submit(key, request)` replaces any request still
+waiting; the worker waits until no new request has arrived for the debounce interval, computes, and
+delivers the result only if no newer request was submitted meanwhile (a stale result is dropped, never
+drawn). The key is the `AppState.version` the request was made from.
+
+`metrics_rows` lays the planners' metrics out as the paper's Table II (comparison items as rows; traditional
+A*, improved A* and the percentage reduction as columns), plus one column per extra planner. The metric
+definitions are in `planners.metrics`; this module only formats them.
+"""
+
+from __future__ import annotations
+
+import html
+import math
+import sys
+import threading
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, Generic, TypeVar
+
+from planners.base import PlanResult, make_planner
+from planners.grid import GridMap, MapError
+from planners.params import ParamError
+
+Req = TypeVar("Req")
+Res = TypeVar("Res")
+
+
+class LatestWorker(Generic[Req, Res]):
+    """A single background thread that computes only the latest request (see module docstring)."""
+
+    def __init__(
+        self,
+        compute: Callable[[Req], Res],
+        deliver: Callable[[int, Res], None],
+        *,
+        debounce_s: float = 0.025,
+        name: str = "worker",
+    ):
+        self._compute, self._deliver, self.debounce_s = compute, deliver, debounce_s
+        self._cond = threading.Condition()
+        self._pending: tuple[int, Req] | None = None
+        self._latest_key: int | None = None
+        self._last_submit = 0.0
+        self._busy = False
+        self._stop = False
+        self.dropped = 0  # results computed but dropped as stale
+        self.delivered = 0
+        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
+        self._thread.start()
+
+    def submit(self, key: int, request: Req) -> None:
+        with self._cond:
+            self._pending = (key, request)
+            self._latest_key = key
+            self._last_submit = time.monotonic()
+            self._cond.notify_all()
+
+    def is_stale(self, key: int) -> bool:
+        with self._cond:
+            return self._latest_key is not None and key != self._latest_key
+
+    def _run(self) -> None:
+        while True:
+            with self._cond:
+                while self._pending is None and not self._stop:
+                    self._cond.wait()
+                if self._stop:
+                    return
+                # Debounce: wait until no request has arrived for debounce_s.
+                while not self._stop:
+                    quiet = time.monotonic() - self._last_submit
+                    if quiet >= self.debounce_s:
+                        break
+                    self._cond.wait(self.debounce_s - quiet)
+                if self._stop:
+                    return
+                key, req = self._pending  # type: ignore[misc]
+                self._pending = None
+                self._busy = True
+            try:
+                res = self._compute(req)
+            except Exception:  # a bug in compute must not kill the worker
+                traceback.print_exc(file=sys.stderr)
+                with self._cond:
+                    self._busy = False
+                    self._cond.notify_all()
+                continue
+            with self._cond:
+                stale = key != self._latest_key
+                if stale:
+                    self.dropped += 1
+            if not stale:
+                try:
+                    self._deliver(key, res)
+                except Exception:
+                    traceback.print_exc(file=sys.stderr)
+                with self._cond:
+                    self.delivered += 1
+            with self._cond:
+                self._busy = False
+                self._cond.notify_all()
+
+    def wait_idle(self, timeout: float = 30.0) -> bool:
+        """Block until nothing is pending or running (tests and benchmarks)."""
+        end = time.monotonic() + timeout
+        with self._cond:
+            while self._pending is not None or self._busy:
+                left = end - time.monotonic()
+                if left <= 0:
+                    return False
+                self._cond.wait(left)
+        return True
+
+    def stop(self) -> None:
+        with self._cond:
+            self._stop = True
+            self._cond.notify_all()
+        self._thread.join(timeout=5)
+
+
+# ------------------------------------------------------------------------------------------ planning
+@dataclass
+class PlanRequest:
+    gm: GridMap
+    planners: tuple[str, ...]
+    overrides: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+
+@dataclass
+class PlanOutcome:
+    results: dict[str, PlanResult]
+    errors: dict[str, str]  # planner (or "map") -> one-line message
+    elapsed_ms: float = 0.0
+
+
+def run_planners(req: PlanRequest) -> PlanOutcome:
+    """Plan with each planner; bad input becomes a one-line message, never an exception."""
+    t0 = time.perf_counter()
+    results: dict[str, PlanResult] = {}
+    errors: dict[str, str] = {}
+    try:
+        req.gm.validate()
+    except MapError as e:
+        errors["map"] = str(e)
+        return PlanOutcome(results, errors, (time.perf_counter() - t0) * 1e3)
+    for name in req.planners:
+        try:
+            results[name] = make_planner(name, req.overrides.get(name) or None).plan(req.gm)
+        except (MapError, ParamError) as e:
+            errors[name] = str(e)
+        except Exception as e:  # a planner bug: say so in one line, keep the traceback for the log
+            traceback.print_exc(file=sys.stderr)
+            errors[name] = f"{name} failed: {type(e).__name__}: {e}"
+    return PlanOutcome(results, errors, (time.perf_counter() - t0) * 1e3)
+
+
+# ------------------------------------------------------------------------------------------ Table II
+#: (metric key, the row label in the paper's wording where Table II has the row, decimals)
+TABLE2_ROWS: tuple[tuple[str, str, int], ...] = (
+    ("expanded", "The number of nodes (expanded)", 0),
+    ("length", "The length of the path (grids)", 4),
+    ("length_m", "The length of the path (m)", 4),
+    ("turns", "The number of turns", 0),
+    ("turn_deg", "Total degree of turns (°)", 4),
+    ("min_clearance", "Minimum clearance (grids)", 4),
+    ("time_ms", "Time: search + smoothing (ms)", 2),
+)
+
+PLANNER_TITLES = {"astar": "A* algorithm", "improved": "The improved A* algorithm", "dijkstra": "Dijkstra"}
+
+
+def reduction_pct(base: float | None, new: float | None) -> float | None:
+    """The paper's "percentage reduction", (base - new) / base * 100; None if base is 0 or missing."""
+    if base is None or new is None:
+        return None
+    b, n = float(base), float(new)
+    if not (math.isfinite(b) and math.isfinite(n)) or b == 0:
+        return None
+    return (b - n) / b * 100.0
+
+
+def _fmt(v: Any, decimals: int) -> str:
+    if v is None:
+        return "—"
+    if isinstance(v, bool):
+        return str(v)
+    if isinstance(v, int) or (isinstance(v, float) and decimals == 0 and math.isfinite(v) and v == int(v)):
+        return str(int(v))
+    if isinstance(v, float):
+        if not math.isfinite(v):
+            return "∞" if v > 0 else "—"
+        return f"{v:.{decimals}f}"
+    return str(v)
+
+
+def metrics_rows(
+    outcome: PlanOutcome, *, base: str = "astar", improved: str = "improved", extra: tuple[str, ...] = ()
+) -> tuple[list[str], list[list[str]]]:
+    """(header, rows) of the Table II layout. A planner with no path shows "no path" in its column."""
+    cols = [base, improved, *[e for e in extra if e not in (base, improved)]]
+    header = [
+        "Comparison items",
+        *[PLANNER_TITLES.get(c, c) for c in cols[:2]],
+        "Percentage reduction",
+        *[PLANNER_TITLES.get(c, c) for c in cols[2:]],
+    ]
+
+    def value(planner: str, key: str) -> Any:
+        r = outcome.results.get(planner)
+        if r is None or not r.found:
+            return None
+        return r.metrics.get(key)
+
+    def cell(planner: str, key: str, dec: int) -> str:
+        r = outcome.results.get(planner)
+        if planner in outcome.errors or "map" in outcome.errors:
+            return "error"
+        if r is None:
+            return "…"
+        if not r.found:
+            return str(r.metrics.get(key, "—")) if key == "expanded" else "no path"
+        return _fmt(r.metrics.get(key), dec)
+
+    rows = []
+    for key, label, dec in TABLE2_ROWS:
+        red = reduction_pct(value(base, key), value(improved, key))
+        row = [label, cell(base, key, dec), cell(improved, key, dec), "—" if red is None else f"{red:.1f}%"]
+        row += [cell(c, key, dec) for c in cols[2:]]
+        rows.append(row)
+    return header, rows
+
+
+def status_lines(outcome: PlanOutcome | None, planners: tuple[str, ...]) -> list[str]:
+    """One-line messages for the panel: errors and planners that found no path."""
+    if outcome is None:
+        return ["planning…"]
+    out = [f"{k}: {v}" if k == "map" else v for k, v in outcome.errors.items()]
+    for p in planners:
+        r = outcome.results.get(p)
+        if r is not None and not r.found:
+            out.append(f"{PLANNER_TITLES.get(p, p)}: no path from start to goal")
+    return out
+
+
+def table_html(header: list[str], rows: list[list[str]], *, table_id: str = "") -> str:
+    th = "".join(f"<th style='text-align:left;padding:2px 6px'>{html.escape(h)}</th>" for h in header)
+    body = "".join(
+        "<tr>" + "".join(f"<td style='padding:2px 6px'>{html.escape(c)}</td>" for c in r) + "</tr>"
+        for r in rows
+    )
+    ident = f" id='{html.escape(table_id)}'" if table_id else ""
+    return (
+        f"<table{ident} style='border-collapse:collapse;font-size:12px'><thead><tr>{th}</tr></thead>"
+        f"<tbody>{body}</tbody></table>"
+    )
