@@ -23,8 +23,11 @@ class UserError(ValueError):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="trenchnav", description="Path planning, local planning and obstacle "
-                                "crossing for a cable-trench inspection robot.")
+    p = argparse.ArgumentParser(
+        prog="trenchnav",
+        description="Path planning, local planning and obstacle "
+        "crossing for a cable-trench inspection robot.",
+    )
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     for mod_info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
         mod = importlib.import_module(f"{commands.__name__}.{mod_info.name}")

@@ -55,8 +55,9 @@ class PlanResult:
             "path": [[float(x), float(y)] for x, y in self.path],
             "raw_path": [[int(x), int(y)] for x, y in self.raw_path],
             "metrics": self.metrics,
-            "crossings": [{"cell": list(c.cell), "height": c.height, "strategy": c.strategy}
-                          for c in self.crossings],
+            "crossings": [
+                {"cell": list(c.cell), "height": c.height, "strategy": c.strategy} for c in self.crossings
+            ],
         }
 
 
@@ -64,8 +65,9 @@ class Planner(Protocol):
     name: ClassVar[str]
     config: Any
 
-    def plan(self, gm: GridMap, start: tuple[int, int] | None = None,
-             goal: tuple[int, int] | None = None) -> PlanResult: ...
+    def plan(
+        self, gm: GridMap, start: tuple[int, int] | None = None, goal: tuple[int, int] | None = None
+    ) -> PlanResult: ...
 
 
 @dataclass(frozen=True)

@@ -36,8 +36,9 @@ class Cell(IntEnum):
 class MapError(ValueError):
     """A one-line, user-facing error about a map: names the file, the line (if known) and the field."""
 
-    def __init__(self, message: str, *, source: str | None = None, line: int | None = None,
-                 field: str | None = None):
+    def __init__(
+        self, message: str, *, source: str | None = None, line: int | None = None, field: str | None = None
+    ):
         self.source, self.line, self.field, self.detail = source, line, field, message
         where = source or "<map>"
         if line is not None:
@@ -64,9 +65,13 @@ class DynamicObstacle:
             if not (math.isfinite(x) and math.isfinite(y)) or not gm.contains_point(x, y):
                 raise MapError(f"point {i} ({x}, {y}) is outside the map", field=f"{where}.path")
         if not (math.isfinite(self.speed) and self.speed >= 0):
-            raise MapError(f"speed must be a finite number >= 0 m/s, got {self.speed}", field=f"{where}.speed")
+            raise MapError(
+                f"speed must be a finite number >= 0 m/s, got {self.speed}", field=f"{where}.speed"
+            )
         if not (math.isfinite(self.radius) and self.radius > 0):
-            raise MapError(f"radius must be a finite number > 0 m, got {self.radius}", field=f"{where}.radius")
+            raise MapError(
+                f"radius must be a finite number > 0 m, got {self.radius}", field=f"{where}.radius"
+            )
         if self.phase is not None and not (0.0 <= self.phase < 1.0):
             raise MapError(f"phase must be in [0, 1), got {self.phase}", field=f"{where}.phase")
 
@@ -137,10 +142,14 @@ class GridMap:
     # ----------------------------------------------------------------------------------------- edits
     def copy(self) -> GridMap:
         return GridMap(
-            cells=self.cells.copy(), resolution=self.resolution, start=self.start, goal=self.goal,
+            cells=self.cells.copy(),
+            resolution=self.resolution,
+            start=self.start,
+            goal=self.goal,
             heights=self.heights.copy(),
             dynamic=[DynamicObstacle(list(d.path), d.speed, d.radius, d.phase) for d in self.dynamic],
-            name=self.name, origin=self.origin,
+            name=self.name,
+            origin=self.origin,
         )
 
     def set_cell(self, x: int, y: int, kind: Cell, height: float = 0.0) -> None:
@@ -151,11 +160,15 @@ class GridMap:
         """Check the invariants; raise `MapError` naming the field. Returns self for chaining."""
         try:
             if self.cells.size > MAX_CELLS:
-                raise MapError(f"map of {self.width}x{self.height} cells exceeds the limit of {MAX_CELLS} cells",
-                               field="grid")
+                raise MapError(
+                    f"map of {self.width}x{self.height} cells exceeds the limit of {MAX_CELLS} cells",
+                    field="grid",
+                )
             if not (math.isfinite(self.resolution) and self.resolution > 0):
-                raise MapError(f"must be a finite number > 0 (metres per cell), got {self.resolution}",
-                               field="resolution")
+                raise MapError(
+                    f"must be a finite number > 0 (metres per cell), got {self.resolution}",
+                    field="resolution",
+                )
             if not np.isin(self.cells, [c.value for c in Cell]).all():
                 raise MapError("contains values that are not cell kinds", field="grid")
             if self.heights.shape != self.cells.shape:
@@ -169,8 +182,9 @@ class GridMap:
                 if not self.in_bounds(x, y):
                     raise MapError(f"({x}, {y}) is outside the {self.width}x{self.height} map", field=name)
                 kind = Cell(int(self.cells[y, x]))
-                if kind in (Cell.OBSTACLE, Cell.UNKNOWN) or (kind == Cell.STEP and (h_max is None or
-                                                                                   self.heights[y, x] > h_max)):
+                if kind in (Cell.OBSTACLE, Cell.UNKNOWN) or (
+                    kind == Cell.STEP and (h_max is None or self.heights[y, x] > h_max)
+                ):
                     raise MapError(f"({x}, {y}) is on an obstacle ({kind.name.lower()})", field=name)
             for i, d in enumerate(self.dynamic):
                 d.validate(self, where=f"dynamic[{i}]")
@@ -203,8 +217,9 @@ def empty_map(width: int, height: int, **kw) -> GridMap:
     return GridMap(cells=np.zeros((height, width), dtype=np.uint8), **kw)
 
 
-def random_map(width: int, height: int, density: float, seed: int, *, resolution: float = 1.0,
-               name: str | None = None) -> GridMap:
+def random_map(
+    width: int, height: int, density: float, seed: int, *, resolution: float = 1.0, name: str | None = None
+) -> GridMap:
     """A seeded random map: each cell is a known obstacle with probability `density`; start bottom-left and
     goal top-right are cleared (with their 3x3 surroundings)."""
     if not (0.0 <= density < 1.0):
@@ -213,6 +228,11 @@ def random_map(width: int, height: int, density: float, seed: int, *, resolution
     cells = (rng.random((height, width)) < density).astype(np.uint8)
     start, goal = (0, 0), (width - 1, height - 1)
     for x, y in (start, goal):
-        cells[max(0, y - 1): y + 2, max(0, x - 1): x + 2] = 0
-    return GridMap(cells=cells, resolution=resolution, start=start, goal=goal,
-                   name=name or f"random-{width}x{height}-{density:g}-{seed}")
+        cells[max(0, y - 1) : y + 2, max(0, x - 1) : x + 2] = 0
+    return GridMap(
+        cells=cells,
+        resolution=resolution,
+        start=start,
+        goal=goal,
+        name=name or f"random-{width}x{height}-{density:g}-{seed}",
+    )

@@ -39,12 +39,30 @@ class ParamSpec:
     step: float | None
 
 
-def param(default: Any, *, lo: float | None = None, hi: float | None = None, unit: str = "",
-          source: str = "", help: str = "", choices: tuple[Any, ...] | None = None,
-          step: float | None = None) -> Any:
+def param(
+    default: Any,
+    *,
+    lo: float | None = None,
+    hi: float | None = None,
+    unit: str = "",
+    source: str = "",
+    help: str = "",
+    choices: tuple[Any, ...] | None = None,
+    step: float | None = None,
+) -> Any:
     """Declare a dataclass field with its range (inclusive), unit, source and help text."""
-    return dataclasses.field(default=default, metadata={
-        "lo": lo, "hi": hi, "unit": unit, "source": source, "help": help, "choices": choices, "step": step})
+    return dataclasses.field(
+        default=default,
+        metadata={
+            "lo": lo,
+            "hi": hi,
+            "unit": unit,
+            "source": source,
+            "help": help,
+            "choices": choices,
+            "step": step,
+        },
+    )
 
 
 def specs(cfg_or_cls: Any) -> list[ParamSpec]:
@@ -53,10 +71,20 @@ def specs(cfg_or_cls: Any) -> list[ParamSpec]:
     out = []
     for f in fields(cls):
         m = f.metadata
-        out.append(ParamSpec(
-            name=f.name, type=hints[f.name], default=f.default, lo=m.get("lo"), hi=m.get("hi"),
-            unit=m.get("unit", ""), source=m.get("source", ""), help=m.get("help", ""),
-            choices=m.get("choices"), step=m.get("step")))
+        out.append(
+            ParamSpec(
+                name=f.name,
+                type=hints[f.name],
+                default=f.default,
+                lo=m.get("lo"),
+                hi=m.get("hi"),
+                unit=m.get("unit", ""),
+                source=m.get("source", ""),
+                help=m.get("help", ""),
+                choices=m.get("choices"),
+                step=m.get("step"),
+            )
+        )
     return out
 
 

@@ -1,0 +1,266 @@
+"""Exact geometry on the grid: line of sight and distances to obstacle squares.
+
+An obstacle cell (x, y) is the closed unit square [x-.5, x+.5] x [y-.5, y+.5]. Two line-of-sight rules:
+
+- `los_exact` (the issue's rule): a segment may not enter the interior of an obstacle cell, may not run
+  along the edge shared by two obstacle cells, and may not pass through a corner where two diagonally
+  touching obstacle cells meet (squeezing). Touching a single obstacle's vertex or running along its free
+  edge is allowed.
+- `los_clear`: every point of the segment is at distance >= `clearance` from every obstacle square; with
+  clearance 0 it must be strictly > 0 (no touching at all: no vertex grazing).
+
+Both are exact (no sampling). Distances are Euclidean, in grid units.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+EPS = 1e-9
+
+
+@njit(cache=True, inline="always")
+def _blk(blocked, W, H, cx, cy) -> bool:
+    # outside the map counts as blocked: paths never leave the map
+    if cx < 0 or cy < 0 or cx >= W or cy >= H:
+        return True
+    return blocked[cy, cx]
+
+
+@njit(cache=True, inline="always")
+def _cell_of(v: float) -> int:
+    return int(math.floor(v + 0.5))
+
+
+@njit(cache=True)
+def los_exact(blocked, x0, y0, x1, y1) -> bool:
+    """The issue's line-of-sight rule (see module docstring), by walking the segment's grid crossings."""
+    H, W = blocked.shape
+    dx = x1 - x0
+    dy = y1 - y0
+    # parameter values where the segment crosses the lines x = k + 0.5 and y = k + 0.5
+    nts = 2
+    if abs(dx) > EPS:
+        nts += int(abs(dx)) + 2
+    if abs(dy) > EPS:
+        nts += int(abs(dy)) + 2
+    ts = np.empty(nts, np.float64)
+    m = 0
+    ts[m] = 0.0
+    m += 1
+    ts[m] = 1.0
+    m += 1
+    if abs(dx) > EPS:
+        lo = math.floor(min(x0, x1) - 0.5)
+        hi = math.ceil(max(x0, x1) + 0.5)
+        k = lo
+        while k <= hi and m < nts:
+            t = (k + 0.5 - x0) / dx
+            if EPS < t < 1.0 - EPS:
+                ts[m] = t
+                m += 1
+            k += 1
+    if abs(dy) > EPS:
+        lo = math.floor(min(y0, y1) - 0.5)
+        hi = math.ceil(max(y0, y1) + 0.5)
+        k = lo
+        while k <= hi and m < nts:
+            t = (k + 0.5 - y0) / dy
+            if EPS < t < 1.0 - EPS:
+                ts[m] = t
+                m += 1
+            k += 1
+    ts = np.sort(ts[:m])
+    # sub-intervals: the segment is inside one cell, or lies along a grid line
+    for i in range(m - 1):
+        ta = ts[i]
+        tb = ts[i + 1]
+        if tb - ta < EPS:
+            continue
+        t = 0.5 * (ta + tb)
+        px = x0 + t * dx
+        py = y0 + t * dy
+        fx = px + 0.5 - math.floor(px + 0.5)  # position within the cell along x, in [0, 1)
+        fy = py + 0.5 - math.floor(py + 0.5)
+        on_vx = fx < EPS or fx > 1.0 - EPS
+        on_hy = fy < EPS or fy > 1.0 - EPS
+        if not on_vx and not on_hy:
+            if _blk(blocked, W, H, _cell_of(px), _cell_of(py)):
+                return False
+        elif on_vx and not on_hy:
+            xl = int(round(px - 0.5))
+            cy = _cell_of(py)
+            if _blk(blocked, W, H, xl, cy) and _blk(blocked, W, H, xl + 1, cy):
+                return False
+        elif on_hy and not on_vx:
+            yl = int(round(py - 0.5))
+            cx = _cell_of(px)
+            if _blk(blocked, W, H, cx, yl) and _blk(blocked, W, H, cx, yl + 1):
+                return False
+    # crossing points that are grid corners: no squeezing between diagonal obstacles
+    for i in range(m):
+        t = ts[i]
+        px = x0 + t * dx
+        py = y0 + t * dy
+        fx = px + 0.5 - math.floor(px + 0.5)
+        fy = py + 0.5 - math.floor(py + 0.5)
+        if (fx < EPS or fx > 1.0 - EPS) and (fy < EPS or fy > 1.0 - EPS):
+            xl = int(round(px - 0.5))
+            yl = int(round(py - 0.5))
+            a = _blk(blocked, W, H, xl, yl)
+            b = _blk(blocked, W, H, xl + 1, yl + 1)
+            c = _blk(blocked, W, H, xl + 1, yl)
+            d = _blk(blocked, W, H, xl, yl + 1)
+            if (a and b) or (c and d):
+                return False
+    return True
+
+
+@njit(cache=True)
+def point_box_dist2(px, py, cx, cy) -> float:
+    ex = max(abs(px - cx) - 0.5, 0.0)
+    ey = max(abs(py - cy) - 0.5, 0.0)
+    return ex * ex + ey * ey
+
+
+@njit(cache=True)
+def point_segment_dist2(px, py, x0, y0, x1, y1) -> float:
+    dx = x1 - x0
+    dy = y1 - y0
+    L2 = dx * dx + dy * dy
+    t = 0.0
+    if L2 > 0.0:
+        t = ((px - x0) * dx + (py - y0) * dy) / L2
+        t = min(1.0, max(0.0, t))
+    qx = x0 + t * dx - px
+    qy = y0 + t * dy - py
+    return qx * qx + qy * qy
+
+
+@njit(cache=True)
+def segment_box_dist(x0, y0, x1, y1, cx, cy) -> float:
+    """Exact distance between a segment and the closed unit square centred at (cx, cy); 0 if they meet."""
+    # Liang-Barsky clip against the closed square: do they intersect?
+    dx = x1 - x0
+    dy = y1 - y0
+    t0 = 0.0
+    t1 = 1.0
+    ok = True
+    for k in range(4):
+        if k == 0:
+            p, q = -dx, x0 - (cx - 0.5)
+        elif k == 1:
+            p, q = dx, (cx + 0.5) - x0
+        elif k == 2:
+            p, q = -dy, y0 - (cy - 0.5)
+        else:
+            p, q = dy, (cy + 0.5) - y0
+        if p == 0.0:
+            if q < 0.0:
+                ok = False
+                break
+        else:
+            r = q / p
+            if p < 0.0:
+                if r > t1:
+                    ok = False
+                    break
+                if r > t0:
+                    t0 = r
+            else:
+                if r < t0:
+                    ok = False
+                    break
+                if r < t1:
+                    t1 = r
+    if ok:
+        return 0.0
+    # disjoint convex sets: the minimum is attained at an endpoint of the segment or a corner of the square
+    d2 = min(point_box_dist2(x0, y0, cx, cy), point_box_dist2(x1, y1, cx, cy))
+    for sx in (-0.5, 0.5):
+        for sy in (-0.5, 0.5):
+            d2 = min(d2, point_segment_dist2(cx + sx, cy + sy, x0, y0, x1, y1))
+    return math.sqrt(d2)
+
+
+@njit(cache=True)
+def segment_clearance(blocked, x0, y0, x1, y1, band) -> float:
+    """Min distance from the segment to any obstacle square whose distance is < `band` (else `band`).
+
+    Visits only the cells within `band` + 0.5 of the segment, column by column: O(length x band)."""
+    H, W = blocked.shape
+    best = band
+    xa = min(x0, x1)
+    xb = max(x0, x1)
+    cx_lo = max(0, int(math.floor(xa - band - 0.5)))
+    cx_hi = min(W - 1, int(math.ceil(xb + band + 0.5)))
+    dx = x1 - x0
+    dy = y1 - y0
+    for cx in range(cx_lo, cx_hi + 1):
+        # y-range of the segment over the x-slab [cx - .5 - band, cx + .5 + band]
+        if abs(dx) < EPS:
+            ya = min(y0, y1)
+            yb = max(y0, y1)
+        else:
+            ta = (cx - 0.5 - band - x0) / dx
+            tb = (cx + 0.5 + band - x0) / dx
+            if ta > tb:
+                ta, tb = tb, ta
+            ta = max(0.0, ta)
+            tb = min(1.0, tb)
+            if ta > tb:
+                continue
+            ya = min(y0 + ta * dy, y0 + tb * dy)
+            yb = max(y0 + ta * dy, y0 + tb * dy)
+        cy_lo = max(0, int(math.floor(ya - band - 0.5)))
+        cy_hi = min(H - 1, int(math.ceil(yb + band + 0.5)))
+        for cy in range(cy_lo, cy_hi + 1):
+            if blocked[cy, cx]:
+                d = segment_box_dist(x0, y0, x1, y1, cx, cy)
+                if d < best:
+                    best = d
+                    if best == 0.0:
+                        return 0.0
+    return best
+
+
+@njit(cache=True)
+def los_clear(blocked, x0, y0, x1, y1, clearance) -> bool:
+    """True if the segment stays at distance >= clearance (or > 0 when clearance == 0) from every obstacle
+    square, and inside the map."""
+    H, W = blocked.shape
+    for px, py in ((x0, y0), (x1, y1)):
+        if px < -0.5 or py < -0.5 or px > W - 0.5 or py > H - 0.5:
+            return False
+    band = clearance + 1e-6
+    d = segment_clearance(blocked, x0, y0, x1, y1, band)
+    if clearance == 0.0:
+        return d > EPS
+    return d >= clearance - 1e-12
+
+
+def path_clearance(blocked: np.ndarray, path: np.ndarray) -> float:
+    """The smallest distance from a polyline (k, 2) to an obstacle square (grid units); inf if none."""
+    if not blocked.any() or len(path) == 0:
+        return math.inf
+    from scipy.ndimage import distance_transform_edt
+
+    # An upper bound for each vertex: the exact distance to the square of its nearest obstacle centre.
+    _, (iy, ix) = distance_transform_edt(~blocked, return_indices=True)
+    H, W = blocked.shape
+    best = math.inf
+    pts = np.asarray(path, dtype=np.float64)
+    if len(pts) == 1:
+        pts = np.vstack([pts, pts])
+    for (xa, ya), (xb, yb) in zip(pts[:-1], pts[1:]):
+        cx = min(max(round(xa), 0), W - 1)
+        cy = min(max(round(ya), 0), H - 1)
+        ox, oy = ix[cy, cx], iy[cy, cx]
+        ub = math.sqrt(point_box_dist2(xa, ya, float(ox), float(oy)))
+        band = min(ub, best) + 1e-9
+        d = segment_clearance(blocked, float(xa), float(ya), float(xb), float(yb), band)
+        best = min(best, d)
+    return float(best)

@@ -1,0 +1,196 @@
+"""The paper's improved A* (section 2.2), with each of its four mechanisms switchable for ablations.
+
+1. `adaptive` — adaptive neighbourhood expansion (§2.2.1). The obstacle probability of Eq. 2,
+
+       P = N / ((|x_cur − x_goal| + 1) × (|y_cur − y_goal| + 1)),
+
+   N being the obstacle cells in the rectangle spanned by the current node and the goal, is read in O(1)
+   from a summed-area table. In sparse regions the search takes longer steps: below `sparse_threshold` the
+   neighbourhood grows to 5×5, below `open_threshold` to 7×7; each extra move must touch no obstacle square
+   (an exact, precomputed line-of-sight test). In dense regions it stays at the conservative 3×3.
+2. `weighting` — the evaluation function of Eq. 3, F = G + (1 − ln P)·H, with P floored at `p_floor` so the
+   weight stays finite (P = 0 would give an infinite weight).
+3. `repulsion` — child-node selection with an obstacle repulsive field (§2.2.3, Fig. 2). A child node at
+   distance d (grid units, from its centre to the nearest obstacle square's boundary) pays
+   U(d) = gain · ½ · (1/d − 1/d₀)² for d < d₀ (Khatib's artificial potential field), computed once per map
+   from an exact distance table, not by looping over obstacles per node. Diagonal moves past an obstacle
+   vertex are forbidden (the `nocut` rule) whenever the improved planner runs, as the paper requires.
+4. `smoothing` — key-point extraction (Fig. 3) and line-of-sight removal of redundant points (Fig. 4), see
+   `smoothing.py`; `clearance` keeps the smoothed segments that far from obstacle boundaries.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .astar import finish
+from .base import PlanResult, register
+from .grid import GridMap
+from .params import param
+from .planning_grid import planning_grid
+from .search_kernel import run_search
+from .smoothing import smooth
+
+
+@dataclass(frozen=True)
+class ImprovedConfig:
+    adaptive: bool = param(
+        True, source="paper §2.2.1", help="adaptive neighbourhood expansion from P (Eq. 2)"
+    )
+    weighting: bool = param(True, source="paper §2.2.2", help="heuristic weight (1 − ln P) of Eq. 3")
+    repulsion: bool = param(
+        True,
+        source="paper §2.2.3",
+        help="obstacle repulsive field on child nodes (diagonal corner-crossing is always forbidden)",
+    )
+    smoothing: bool = param(
+        True, source="paper §2.2.4", help="key points (Fig. 3) + line-of-sight pruning (Fig. 4)"
+    )
+    heuristic: str = param(
+        "euclidean",
+        choices=("euclidean", "octile", "chebyshev", "manhattan"),
+        source="paper §2.2: Euclidean",
+        help="heuristic H(n) weighted by Eq. 3",
+    )
+    sparse_threshold: float = param(
+        0.20,
+        lo=0.0,
+        hi=1.0,
+        step=0.01,
+        source="our choice: measured sweep on the bundled and random maps (docs/global_planning.md)",
+        help="P below this: 5×5 neighbourhood",
+    )
+    open_threshold: float = param(
+        0.05,
+        lo=0.0,
+        hi=1.0,
+        step=0.01,
+        source="our choice: measured sweep (docs/global_planning.md)",
+        help="P below this: 7×7 neighbourhood",
+    )
+    p_floor: float = param(
+        0.10,
+        lo=1e-6,
+        hi=1.0,
+        step=0.01,
+        source="our choice: caps the Eq. 3 weight at 1 − ln 0.1 ≈ 3.3 (docs/global_planning.md)",
+        help="floor of P in Eq. 3",
+    )
+    repulsion_gain: float = param(
+        1.0,
+        lo=0.0,
+        hi=100.0,
+        step=0.1,
+        unit="grid units",
+        source="our choice: measured sweep (docs/global_planning.md)",
+        help="gain of the repulsive potential",
+    )
+    repulsion_radius: float = param(
+        1.5,
+        lo=0.5,
+        hi=10.0,
+        step=0.1,
+        unit="grid units",
+        source="our choice: one cell of margin beyond an adjacent cell",
+        help="influence radius d₀ of the repulsive field",
+    )
+    clearance: float = param(
+        0.0,
+        lo=0.0,
+        hi=5.0,
+        step=0.05,
+        unit="grid units",
+        source="our choice: 0 = off (the any-angle optimum); set it for a safety margin",
+        help="smoothed segments keep this distance from obstacle boundaries",
+    )
+    optimal_prune: bool = param(
+        True,
+        source="beyond the paper: shortest visible chain instead of greedy",
+        help="choose the shortest chain of visible key points",
+    )
+    refine_passes: int = param(
+        2,
+        lo=0,
+        hi=10,
+        source="beyond the paper: vertex sliding toward the taut path",
+        help="vertex refinement passes after pruning (0 = off)",
+    )
+
+
+def repulsive_field(blocked: np.ndarray, gain: float, radius: float) -> np.ndarray:
+    """U(d) = gain · ½ · (1/d − 1/d₀)² for d < d₀, else 0; d = exact distance from each cell centre to the
+    nearest obstacle square (grid units). Uses a stencil of the (2R+1)² offsets within the radius — O(cells × R²)
+    vectorised numpy, independent of the number of obstacles."""
+    H, W = blocked.shape
+    R = int(math.ceil(radius + 0.5))
+    d = np.full((H, W), np.inf)
+    pad = np.pad(blocked, R, constant_values=False)
+    for oy in range(-R, R + 1):
+        for ox in range(-R, R + 1):
+            ex = max(abs(ox) - 0.5, 0.0)
+            ey = max(abs(oy) - 0.5, 0.0)
+            dist = math.hypot(ex, ey)
+            if dist >= radius or (ox == 0 and oy == 0):
+                continue
+            shifted = pad[R + oy : R + oy + H, R + ox : R + ox + W]
+            np.minimum(d, np.where(shifted, dist, np.inf), out=d)
+    with np.errstate(divide="ignore"):
+        u = np.where(d < radius, gain * 0.5 * (1.0 / d - 1.0 / radius) ** 2, 0.0)
+    u[blocked] = 0.0
+    return u
+
+
+@register(
+    "improved", ImprovedConfig, "the paper's improved A* (§2.2): adaptive, weighted, repulsive, smoothed"
+)
+class ImprovedAStar:
+    def __init__(self, config: ImprovedConfig | None = None):
+        self.config = config or ImprovedConfig()
+
+    def plan(self, gm: GridMap, start=None, goal=None) -> PlanResult:
+        c = self.config
+        t0 = time.perf_counter()
+        pg = planning_grid(gm, start, goal)
+        extra = pg.extra
+        if c.repulsion and c.repulsion_gain > 0:
+            extra = extra + repulsive_field(pg.blocked, c.repulsion_gain, c.repulsion_radius)
+        found, cells, cost, expanded, generated, closed = run_search(
+            pg.blocked,
+            pg.start,
+            pg.goal,
+            heuristic=c.heuristic,
+            corner_nocut=True,
+            extra=extra,
+            use_p_weight=c.weighting,
+            p_floor=c.p_floor,
+            adaptive=c.adaptive,
+            th2=c.sparse_threshold,
+            th3=c.open_threshold,
+            jump_block=pg.blocked | pg.passable_steps,
+        )
+        if found and c.smoothing:
+            path = smooth(
+                cells,
+                _smoothing_walls(pg.blocked, pg.passable_steps, cells),
+                clearance=c.clearance,
+                use_optimal_prune=c.optimal_prune,
+                refine_passes=c.refine_passes,
+            )
+        else:
+            path = cells.astype(float)
+        elapsed = (time.perf_counter() - t0) * 1e3
+        return finish(self.name, gm, pg, found, cells, path, cost, expanded, generated, closed, elapsed)
+
+
+def _smoothing_walls(blocked: np.ndarray, steps: np.ndarray, cells: np.ndarray) -> np.ndarray:
+    """Smoothing may not shortcut across step cells the search did not choose to cross: those are walls for
+    the line-of-sight test; the steps on the raw path stay open so the path still crosses them."""
+    if not steps.any():
+        return blocked
+    walls = blocked | steps
+    walls[cells[:, 1], cells[:, 0]] = blocked[cells[:, 1], cells[:, 0]]
+    return walls

@@ -1,0 +1,64 @@
+"""One definition for every number a user sees about a global path.
+
+- ``expanded``: nodes taken off the open list and expanded (the paper's "number of nodes", Table II).
+- ``generated``: nodes ever pushed onto the open list (including re-pushes with a better cost).
+- ``length``: the Euclidean length of the final path, in grid units; ``length_m`` = length x resolution.
+- ``turns``: interior vertices of the final path where the heading changes by more than 1e-9 rad.
+- ``turn_deg``: the sum of the absolute heading changes at those vertices, in degrees.
+- ``min_clearance``: the smallest Euclidean distance from the final path to the boundary of a blocked cell
+  (known obstacle or impassable step), in grid units; ``None`` when the map has no obstacle.
+  ``min_clearance_m`` is the same in metres.
+- ``time_ms``: wall time of search plus smoothing, in milliseconds (not including JIT compilation).
+- ``cost``: the search's own cost G(goal) (equals ``length`` of the raw path for plain A*/Dijkstra; includes
+  repulsion and crossing costs for the improved A*).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .geometry import path_clearance
+
+TURN_EPS_RAD = 1e-9
+
+
+def path_length(path: np.ndarray) -> float:
+    p = np.asarray(path, dtype=np.float64)
+    if len(p) < 2:
+        return 0.0
+    return float(np.hypot(*np.diff(p, axis=0).T).sum())
+
+
+def turn_angles(path: np.ndarray) -> np.ndarray:
+    """Absolute heading change (rad) at each interior vertex; zero-length segments are skipped."""
+    p = np.asarray(path, dtype=np.float64)
+    if len(p) >= 2:
+        d = np.diff(p, axis=0)
+        d = d[np.hypot(d[:, 0], d[:, 1]) > 1e-12]
+    else:
+        d = np.zeros((0, 2))
+    if len(d) < 2:
+        return np.zeros(0)
+    h = np.arctan2(d[:, 1], d[:, 0])
+    dh = np.diff(h)
+    dh = (dh + math.pi) % (2 * math.pi) - math.pi
+    # a reversal is a turn of pi (the wrap maps +pi to -pi; keep its magnitude)
+    return np.abs(dh)
+
+
+def path_metrics(path: np.ndarray, blocked: np.ndarray, resolution: float) -> dict:
+    """The geometric metrics of a final path (length, turns, turn_deg, min_clearance)."""
+    ang = turn_angles(path)
+    turns = ang[ang > TURN_EPS_RAD]
+    L = path_length(path)
+    c = path_clearance(blocked, path)
+    return {
+        "length": L,
+        "length_m": L * resolution,
+        "turns": len(turns),
+        "turn_deg": float(np.degrees(turns).sum()),
+        "min_clearance": None if math.isinf(c) else c,
+        "min_clearance_m": None if math.isinf(c) else c * resolution,
+    }

@@ -1,0 +1,77 @@
+"""What a global planner sees of a `GridMap`.
+
+- Known obstacles are blocked; unknown static obstacles are *not* (the global planner does not know them).
+- Step cells: with the crossing model (issue 4), steps higher than h_max are blocked and the others are
+  traversable at a crossing cost (the chosen sequence's duration turned into an equivalent length, see
+  `planners.crossing.cost`), paid on entering the cell. Without a crossing model every step is blocked.
+- Start and goal are checked here, so every planner reports the same one-line errors.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .base import Crossing
+from .grid import GridMap, MapError
+
+
+@dataclass
+class PlanningGrid:
+    blocked: np.ndarray  # bool [H, W]
+    extra: np.ndarray  # float64 [H, W]: cost on entering (crossing cost of passable steps)
+    passable_steps: np.ndarray  # bool [H, W]
+    start: tuple[int, int]
+    goal: tuple[int, int]
+
+
+def _crossing_costs(gm: GridMap) -> tuple[np.ndarray, np.ndarray] | None:
+    try:
+        from .crossing.cost import CrossingCostConfig, step_cost_grid
+    except ImportError:
+        return None
+    return step_cost_grid(gm.heights, gm.steps(), gm.resolution, CrossingCostConfig())
+
+
+def planning_grid(
+    gm: GridMap, start: tuple[int, int] | None = None, goal: tuple[int, int] | None = None
+) -> PlanningGrid:
+    blocked = gm.known_obstacles()
+    extra = np.zeros(gm.cells.shape, dtype=np.float64)
+    steps = gm.steps()
+    passable = np.zeros_like(steps)
+    if steps.any():
+        costs = _crossing_costs(gm)
+        if costs is None:
+            blocked = blocked | steps
+        else:
+            impassable, step_extra = costs
+            blocked = blocked | impassable
+            passable = steps & ~impassable
+            extra = np.where(passable, step_extra, 0.0)
+    s = tuple(int(v) for v in (start if start is not None else gm.start))
+    g = tuple(int(v) for v in (goal if goal is not None else gm.goal))
+    for field, (x, y) in (("start", s), ("goal", g)):
+        if not gm.in_bounds(x, y):
+            raise MapError(
+                f"({x}, {y}) is outside the {gm.width}x{gm.height} map", source=gm.name, field=field
+            )
+        if blocked[y, x]:
+            raise MapError(f"({x}, {y}) is on an obstacle", source=gm.name, field=field)
+    return PlanningGrid(blocked=blocked, extra=extra, passable_steps=passable, start=s, goal=g)
+
+
+def crossings_along(gm: GridMap, pg: PlanningGrid, cells: np.ndarray) -> list[Crossing]:
+    """The steps a cell path enters, in order: cell, height and strategy."""
+    if not pg.passable_steps.any() or len(cells) == 0:
+        return []
+    from .crossing.cost import CrossingCostConfig, strategy_for
+
+    cfg = CrossingCostConfig()
+    out = []
+    for x, y in cells:
+        if pg.passable_steps[y, x]:
+            h = float(gm.heights[y, x])
+            out.append(Crossing(cell=(int(x), int(y)), height=h, strategy=strategy_for(h, cfg)))
+    return out
