@@ -1,0 +1,162 @@
+"""`trenchnav simulate MAP`: one episode of global + local planning (section 3.2 of the paper).
+
+    trenchnav simulate maps/map2.yaml --local improved-dwa --seed 3 --json
+    trenchnav simulate maps/map1.yaml --set predict_dynamic=true --set global.repulsion=false --plot fig9.png
+
+``--set`` takes any key of `RobotLimits`, `DWAConfig` or `SimConfig` (see docs/dwa.md); keys starting with
+``global.`` go to the global planner's config.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from typing import Any
+
+from planners.dwa import local_planner_names, simulate
+from planners.dwa.simulate import Episode
+from planners.grid import GridMap
+from planners.params import parse_assignments
+
+NAME = "simulate"
+HELP = "Drive the robot through a map: global path + DWA with unknown and moving obstacles (Fig. 9)."
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("map", metavar="MAP", help="a map file (TrenchNav YAML, MovingAI .map, ROS map.yaml)")
+    p.add_argument(
+        "--global",
+        dest="global_planner",
+        default="improved",
+        choices=["astar", "improved"],
+        help="global planner (default: improved)",
+    )
+    p.add_argument(
+        "--local",
+        default="improved-dwa",
+        choices=local_planner_names(),
+        help="local planner (default: improved-dwa)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="seed of the moving obstacles' phases (default 0)")
+    p.add_argument(
+        "--set",
+        dest="sets",
+        action="append",
+        metavar="KEY=VALUE",
+        default=[],
+        help="override a parameter (repeatable); global.KEY for the global planner",
+    )
+    p.add_argument("--json", action="store_true", help="print the episode as one JSON object")
+    p.add_argument("--plot", metavar="FILE.png", help="draw the map, paths and trajectories (Fig. 9)")
+
+
+def load(path: str) -> GridMap:
+    from planners.io import load_map
+
+    return load_map(path)
+
+
+def run(args: argparse.Namespace) -> int:
+    gm = load(args.map)
+    overrides = parse_assignments(args.sets)
+    ep = simulate(gm, global_planner=args.global_planner, local=args.local, seed=args.seed, config=overrides)
+    if args.plot:
+        plot_episode(gm, ep, args.plot)
+    if args.json:
+        json.dump(ep.to_json(), sys.stdout)
+        sys.stdout.write("\n")
+    else:
+        print(summary(ep))
+    return 0
+
+
+def _fmt(x: float, nd: int = 3) -> str:
+    return "-" if not math.isfinite(x) else f"{x:.{nd}f}"
+
+
+def summary(ep: Episode) -> str:
+    rows: list[tuple[str, Any]] = [
+        ("map", ep.map),
+        ("planners", f"{ep.global_planner} + {ep.local}"),
+        ("seed", ep.seed),
+        ("result", f"{'success' if ep.success else 'failure'} ({ep.reason})"),
+        ("time", f"{ep.time_s:.1f} s simulated in {ep.wall_s:.2f} s ({_fmt(ep.speedup, 0)}x real time)"),
+        ("length", f"{ep.length_grid:.4f} grid units = {ep.length_m:.3f} m"),
+        ("collisions", ep.collisions),
+        ("replans", ep.replans),
+        ("recoveries", ep.recoveries),
+        ("min clearance static", f"{_fmt(ep.min_clearance_static)} m"),
+        ("min clearance dynamic", f"{_fmt(ep.min_clearance_dynamic)} m"),
+    ]
+    w = max(len(k) for k, _ in rows)
+    return "\n".join(f"{k:<{w}}  {v}" for k, v in rows)
+
+
+def plot_episode(gm: GridMap, ep: Episode, path: str) -> None:
+    """The map (known red, unknown grey, steps brown), the global path(s) dashed, the robot's trajectory and
+    the moving obstacles' trajectories, in the style of the paper's Fig. 9."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        from matplotlib.colors import ListedColormap
+    except ImportError:  # pragma: no cover - matplotlib is the optional `plot` extra
+        from app.cli import UserError
+
+        raise UserError("--plot needs matplotlib (pip install trenchnav[plot])") from None
+    import numpy as np
+
+    fig, ax = plt.subplots(figsize=(7, 7))
+    cmap = ListedColormap(["white", "#d62728", "#9e9e9e", "#8c564b"])
+    ax.imshow(
+        gm.cells,
+        origin="lower",
+        cmap=cmap,
+        vmin=0,
+        vmax=3,
+        interpolation="nearest",
+        extent=(-0.5, gm.width - 0.5, -0.5, gm.height - 0.5),
+    )
+    ax.set_xticks(np.arange(-0.5, gm.width, 1), minor=True)
+    ax.set_yticks(np.arange(-0.5, gm.height, 1), minor=True)
+    ax.grid(which="minor", color="#dddddd", linewidth=0.5)
+    for i, g in enumerate(ep.global_paths):
+        ax.plot(
+            g.path[:, 0],
+            g.path[:, 1],
+            "--",
+            color="tab:blue",
+            alpha=1.0 if i == 0 else 0.5,
+            linewidth=1.5,
+            label="global path" if i == 0 else ("replanned" if i == 1 else None),
+        )
+    for i, o in enumerate(ep.obstacles):
+        p = o["positions"]
+        ax.plot(
+            p[:, 0],
+            p[:, 1],
+            "-",
+            color="tab:red",
+            linewidth=1.2,
+            label="moving obstacles" if i == 0 else None,
+        )
+        r = o["radius"] / gm.resolution
+        ax.add_patch(plt.Circle((p[-1, 0], p[-1, 1]), r, color="gold", ec="k", zorder=4))
+    tr = ep.trajectory
+    ax.plot(tr[:, 1], tr[:, 2], "-", color="tab:blue", linewidth=2, label="robot")
+    ax.plot(*gm.start, "o", color="tab:green", markersize=9, label="start")
+    ax.plot(*gm.goal, "*", color="tab:purple", markersize=14, label="goal")
+    ax.set_xlim(-0.5, gm.width - 0.5)
+    ax.set_ylim(-0.5, gm.height - 0.5)
+    ax.set_aspect("equal")
+    ax.set_title(
+        f"{ep.map}: {ep.global_planner} + {ep.local}, seed {ep.seed}: {ep.reason}, "
+        f"length {ep.length_grid:.2f}"
+    )
+    ax.legend(loc="upper left", fontsize=8, framealpha=0.8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

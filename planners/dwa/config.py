@@ -1,0 +1,260 @@
+"""Parameters of the local planner and the simulation, as small frozen dataclasses (see `planners.params`).
+
+Three groups, so that each value lives in one place:
+
+- `RobotLimits`: the unicycle's kinematic and dynamic limits, the velocity resolutions and the robot's size
+  (section 3.2 of the paper).
+- `DWAConfig`: the dynamic window approach itself: control period, horizon, safe distance, the critics and
+  their weights (Eqs. 4-7).
+- `SimConfig`: the world and the mission: sensing, sub-goal switching, goal tolerance, stuck detection and
+  recovery, timeout, and the distance field's resolution.
+
+`split_overrides` routes ``key=value`` settings (the CLI's ``--set``) to the group that declares the key, so a
+user never needs to know which group a key belongs to. Every check raises `ParamError` naming the key.
+All lengths are metres, all times seconds, all angles radians unless the unit says otherwise.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Any
+
+from ..params import ParamError, param, validate, with_overrides
+
+PAPER = "paper, section 3.2"
+
+#: The critics a local planner can use (see `planners.dwa.critics`); names as in the issue and the paper.
+CRITIC_NAMES = ("heading", "dist", "velocity", "DIST")
+
+
+def _positive(cfg: Any, *names: str) -> None:
+    """Strictly positive: `param`'s ranges are inclusive, so zero is rejected here."""
+    for n in names:
+        v = getattr(cfg, n)
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or v <= 0:
+            raise ParamError(n, f"must be a finite number > 0, got {v}")
+
+
+@dataclass(frozen=True)
+class RobotLimits:
+    """The robot: a unicycle (x, y, θ, v, ω), the model of a tracked skid-steer vehicle."""
+
+    v_max: float = param(1.0, lo=0.0, hi=10.0, unit="m/s", source=PAPER, help="maximum linear velocity")
+    v_min: float = param(
+        0.0,
+        lo=0.0,
+        hi=10.0,
+        unit="m/s",
+        source="our choice: the paper's DWA never reverses (the trench robot drives forward)",
+        help="minimum linear velocity",
+    )
+    w_max: float = param(0.23, lo=0.0, hi=10.0, unit="rad/s", source=PAPER, help="maximum angular velocity")
+    acc: float = param(0.1, lo=0.0, hi=10.0, unit="m/s²", source=PAPER, help="linear acceleration limit")
+    ang_acc: float = param(
+        0.57, lo=0.0, hi=20.0, unit="rad/s²", source=PAPER, help="angular acceleration limit"
+    )
+    v_res: float = param(0.03, lo=0.0, hi=1.0, unit="m/s", source=PAPER, help="linear velocity resolution")
+    w_res: float = param(
+        0.0175, lo=0.0, hi=1.0, unit="rad/s", source=PAPER, help="angular velocity resolution (1°/s)"
+    )
+    radius: float = param(
+        0.3,
+        lo=0.0,
+        hi=5.0,
+        unit="m",
+        source="our choice: a ~0.6 m wide tracked inspection robot; the paper gives no size",
+        help="robot footprint radius; closer than this to an obstacle is a collision",
+    )
+
+    def __post_init__(self) -> None:
+        validate(self)
+        _positive(self, "v_max", "w_max", "acc", "ang_acc", "v_res", "w_res", "radius")
+        if self.v_min > self.v_max:
+            raise ParamError("v_min", f"must be <= v_max ({self.v_max}), got {self.v_min}")
+
+
+@dataclass(frozen=True)
+class DWAConfig:
+    """The dynamic window approach: sampling, prediction, admissibility and the critics' weights."""
+
+    dt: float = param(
+        0.1,
+        lo=0.0,
+        hi=2.0,
+        unit="s",
+        source="our choice: the usual DWA period (the MATLAB/PythonRobotics DWA the paper's "
+        "parameter set follows); also the prediction's integration step",
+        help="control period and prediction step",
+    )
+    predict_time: float = param(3.0, lo=0.0, hi=30.0, unit="s", source=PAPER, help="prediction horizon")
+    safe_distance: float = param(
+        0.65,
+        lo=0.0,
+        hi=10.0,
+        unit="m",
+        source=PAPER,
+        help="minimum distance from the robot's centre to any obstacle; closer trajectories are inadmissible",
+    )
+    braking: bool = param(
+        True,
+        source="our choice: Fox et al. 1997's admissible velocities; with the "
+        "paper's 0.1 m/s² a stop from 1 m/s takes 5 m, longer than 3 s of horizon",
+        help="also require the arc to stay clear until the robot could brake to a stop",
+    )
+    critics: str = param(
+        "heading,dist,velocity",
+        source="Eq. 4 (traditional DWA); Eq. 7 adds DIST",
+        help="comma-separated critics: heading, dist, velocity, DIST",
+    )
+    alpha: float = param(0.25, lo=0.0, hi=100.0, source=PAPER, help="weight of the heading critic (α)")
+    beta: float = param(0.14, lo=0.0, hi=100.0, source=PAPER, help="weight of the dist critic (β)")
+    gamma: float = param(0.23, lo=0.0, hi=100.0, source=PAPER, help="weight of the velocity critic (γ)")
+    delta: float = param(
+        0.2,
+        lo=0.0,
+        hi=100.0,
+        source="our choice by the sweep in docs/dwa.md (the paper gives no value)",
+        help="weight of the DIST critic (δ), Eq. 7",
+    )
+    dist_cap: float = param(
+        2.0,
+        lo=0.0,
+        hi=100.0,
+        unit="m",
+        source="our choice: clearance beyond 2 m does not make a trajectory safer, and an "
+        "uncapped term rewards hugging the middle of open space",
+        help="the dist critic counts clearance up to this value",
+    )
+    predict_dynamic: bool = param(
+        False,
+        source="beyond the paper (issue 3): constant-velocity prediction",
+        help="score against each moving obstacle's predicted positions over the "
+        "horizon, not only its current position",
+    )
+
+    def __post_init__(self) -> None:
+        validate(self)
+        _positive(self, "dt", "predict_time", "safe_distance", "dist_cap")
+        names = self.critic_names()
+        if not names:
+            raise ParamError("critics", "needs at least one critic")
+        for n in names:
+            if n not in CRITIC_NAMES:
+                raise ParamError("critics", f"unknown critic {n!r}; known: {', '.join(CRITIC_NAMES)}")
+        if len(set(names)) != len(names):
+            raise ParamError("critics", f"lists a critic twice: {self.critics!r}")
+
+    def critic_names(self) -> tuple[str, ...]:
+        return tuple(s.strip() for s in self.critics.split(",") if s.strip())
+
+    def weight(self, critic: str) -> float:
+        return {"heading": self.alpha, "dist": self.beta, "velocity": self.gamma, "DIST": self.delta}[critic]
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """The world and the mission around the local planner."""
+
+    sensor_range: float = param(
+        6.0,
+        lo=0.0,
+        hi=100.0,
+        unit="m",
+        source="our choice: > the 5 m braking distance from v_max plus the safe "
+        "distance, so nothing unseen can be inside a braking arc's margin",
+        help="unknown obstacles and moving obstacles are seen within this range",
+    )
+    waypoint_radius: float = param(
+        1.0,
+        lo=0.0,
+        hi=20.0,
+        unit="m",
+        source="our choice: a waypoint next to an obstacle corner is 0.5 m from it, "
+        "the robot keeps 0.65 m, so a smaller radius could be unreachable",
+        help="switch to the next sub-goal within this distance",
+    )
+    goal_tolerance: float = param(
+        0.5,
+        lo=0.0,
+        hi=20.0,
+        unit="m",
+        source="our choice: half a 1 m cell (the robot is in the goal cell)",
+        help="the episode succeeds within this distance of the goal",
+    )
+    stuck_time: float = param(
+        20.0,
+        lo=0.0,
+        hi=1000.0,
+        unit="s",
+        source="our choice: longer than a 180° turn in place at 0.23 rad/s (13.7 s)",
+        help="stuck when the remaining route has not shrunk by stuck_progress for this long",
+    )
+    stuck_progress: float = param(
+        0.3, lo=0.0, hi=10.0, unit="m", source="our choice", help="the progress that resets the stuck timer"
+    )
+    max_recoveries: int = param(
+        4,
+        lo=0,
+        hi=100,
+        source="our choice",
+        help="after this many recoveries the next stuck ends the episode",
+    )
+    recovery_heading_tol: float = param(
+        0.2,
+        lo=0.0,
+        hi=3.2,
+        unit="rad",
+        source="our choice (~11°)",
+        help="the in-place rotation of a recovery stops within this of the new path's direction",
+    )
+    replan_on_block: bool = param(
+        True,
+        source="beyond the paper (issue 3)",
+        help="replan when a newly seen unknown obstacle blocks the global path",
+    )
+    timeout: float = param(
+        400.0,
+        lo=0.0,
+        hi=100000.0,
+        unit="s",
+        source="our choice: ~4x the time to drive map2's path at 0.5 m/s",
+        help="the episode fails when simulated time reaches this",
+    )
+    field_subdivisions: int = param(
+        10,
+        lo=1,
+        hi=50,
+        source="our choice: 0.1 cell lattice (see world.py)",
+        help="distance-field lattice points per cell side",
+    )
+
+    def __post_init__(self) -> None:
+        validate(self)
+        _positive(self, "sensor_range", "waypoint_radius", "goal_tolerance", "stuck_time", "timeout")
+
+
+def field_names(cls: type) -> set[str]:
+    return {f.name for f in fields(cls)}
+
+
+def split_overrides(
+    overrides: dict[str, Any] | None,
+    robot: RobotLimits | None = None,
+    dwa: DWAConfig | None = None,
+    sim: SimConfig | None = None,
+) -> tuple[RobotLimits, DWAConfig, SimConfig]:
+    """Apply ``{key: value}`` settings to whichever group declares each key (unknown key -> ParamError)."""
+    groups: list[Any] = [robot or RobotLimits(), dwa or DWAConfig(), sim or SimConfig()]
+    parts: list[dict[str, Any]] = [{}, {}, {}]
+    names = [field_names(type(g)) for g in groups]
+    for k, v in (overrides or {}).items():
+        for i, ns in enumerate(names):
+            if k in ns:
+                parts[i][k] = v
+                break
+        else:
+            known = sorted(set().union(*names))
+            raise ParamError(k, f"unknown parameter; known: {', '.join(known)}")
+    out = [with_overrides(g, p) if p else g for g, p in zip(groups, parts)]
+    return out[0], out[1], out[2]

@@ -1,0 +1,112 @@
+"""The same DWA step as `planner.DWAPlanner.step`, written the plain way: Python loops over the samples and
+the horizon steps, scalar maths only.
+
+It is the reference for ``trenchnav bench dwa`` (the vectorised step's speed-up is measured against it in
+the same run) and an independent cross-check in the tests (both must choose the same command). It reads the
+lattice of the same `BoundaryDistanceField` but interpolates it itself.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .planner import DWAPlanner, Obstacles
+from .window import sample_window
+from .world import BoundaryDistanceField
+
+
+def _field_at(f: BoundaryDistanceField, x: float, y: float) -> float:
+    L = f.lattice
+    ny, nx = L.shape
+    u = min(max((x - f.x0) * f.k, 0.0), nx - 1.000001)
+    v = min(max((y - f.y0) * f.k, 0.0), ny - 1.000001)
+    i, j = int(u), int(v)
+    fu, fv = u - i, v - j
+    a = L[j, i] * (1 - fu) + L[j, i + 1] * fu
+    b = L[j + 1, i] * (1 - fu) + L[j + 1, i + 1] * fu
+    return float(a * (1 - fv) + b * fv)
+
+
+def naive_step(
+    planner: DWAPlanner,
+    field: BoundaryDistanceField,
+    resolution: float,
+    pose: tuple[float, float, float],
+    vel: tuple[float, float],
+    obs: Obstacles,
+    target: tuple[float, float],
+    start: tuple[float, float],
+) -> tuple[float, float, int]:
+    """(v, ω, index of the chosen sample or -1). `field` is in grid units; everything else in metres."""
+    c, r = planner.config, planner.robot
+    x0, y0, th0 = pose
+    V, W = sample_window(vel[0], vel[1], r, c.dt)
+    n = len(V)
+    n_pred = planner.n_pred
+    check = planner.check_steps(V)
+    ends, clear_pred, clear_check = [], [], []
+    now = None
+    for s in range(n):
+        v, w = float(V[s]), float(W[s])
+        cp = cc = math.inf
+        end = (x0, y0, th0)
+        for k in range(planner.n_steps + 1):
+            t = k * c.dt
+            if abs(w) > 1e-12:
+                x = x0 + v / w * (math.sin(th0 + w * t) - math.sin(th0))
+                y = y0 - v / w * (math.cos(th0 + w * t) - math.cos(th0))
+            else:
+                x = x0 + v * t * math.cos(th0)
+                y = y0 + v * t * math.sin(th0)
+            d = _field_at(field, x / resolution, y / resolution) * resolution
+            for o in range(len(obs.radii)):
+                tau = t if c.predict_dynamic else 0.0
+                ox = obs.positions[o, 0] + obs.velocities[o, 0] * tau
+                oy = obs.positions[o, 1] + obs.velocities[o, 1] * tau
+                d = min(d, math.hypot(x - ox, y - oy) - obs.radii[o])
+            if k == 0 and now is None:
+                now = d
+            if k <= n_pred:
+                cp = min(cp, d)
+            if k <= check[s]:
+                cc = min(cc, d)
+            if k == n_pred:
+                end = (x, y, th0 + w * t)
+        ends.append(end)
+        clear_pred.append(cp)
+        clear_check.append(cc)
+    threshold = min(c.safe_distance, now)
+    adm = [clear_check[s] >= threshold - 1e-12 for s in range(n)]
+    if not any(adm):
+        v, w = planner.brake(vel)
+        return v, w, -1
+    raw: dict[str, list[float]] = {}
+    for name in c.critic_names():
+        vals = []
+        for s in range(n):
+            ex, ey, eth = ends[s]
+            if name == "heading":
+                da = math.atan2(target[1] - ey, target[0] - ex) - eth
+                da = math.atan2(math.sin(da), math.cos(da))
+                vals.append(180.0 - abs(math.degrees(da)))
+            elif name == "dist":
+                vals.append(min(clear_pred[s], c.dist_cap))
+            elif name == "velocity":
+                vals.append(float(V[s]))
+            else:  # DIST, Eq. 6, shifted by its bound v_max * predict_time
+                prog = math.hypot(ex - start[0], ey - start[1]) - math.hypot(x0 - start[0], y0 - start[1])
+                vals.append(max(prog + r.v_max * n_pred * c.dt, 0.0))
+        raw[name] = vals
+    best, best_score = -1, -math.inf
+    n_adm = sum(adm)
+    sums = {name: sum(raw[name][s] for s in range(n) if adm[s]) for name in raw}
+    for s in range(n):
+        if not adm[s]:
+            continue
+        g = 0.0
+        for name in raw:
+            norm = raw[name][s] / sums[name] if sums[name] > 0 else 1.0 / n_adm
+            g += c.weight(name) * norm
+        if g > best_score:
+            best, best_score = s, g
+    return float(V[best]), float(W[best]), best

@@ -1,0 +1,217 @@
+"""One DWA control step, vectorised over every (v, ω) sample and every horizon step at once.
+
+The step, top to bottom:
+
+1. Sample the dynamic window (`window.sample_window`): n samples (v_i, ω_i).
+2. Predict each sample's trajectory at constant (v_i, ω_i) with the exact arc, at times k·dt, k = 0..M,
+   as one [n, M+1] array. The first ``predict_time`` of it is the *prediction* that the critics score; with
+   ``braking`` on, the admissibility check runs further, to the point where the robot, applying (v_i, ω_i)
+   for one period and then braking at ``acc`` along the same arc, would stop (Fox et al.'s admissible
+   velocities: arc length v·dt + v²/(2·acc)).
+3. Clearance of every predicted point: the static distance field of what the robot has seen (distances to
+   the cell squares' boundaries) and the discs of the moving obstacles it perceives, at their current
+   positions or, with ``predict_dynamic``, at their constant-velocity predictions for that point's time.
+4. Admissibility: a sample is admissible when the clearance along its check horizon never drops below the
+   safe distance. If the robot is already closer than that (a moving obstacle came to it, or an obstacle
+   appeared), the bar is its current clearance: a trajectory may not get any closer, so it can escape.
+   Samples outside the window are never generated.
+5. Score the admissible samples with the critics, normalise each over the admissible set (`critics`), add
+   with the weights; the best sample is the command. Ties go to the lowest sample index (deterministic).
+   If nothing is admissible, brake as hard as the window allows, keeping the curvature.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..params import ParamError
+from .config import DWAConfig, RobotLimits
+from .critics import CRITICS, CriticInput
+from .window import arc, dynamic_window, sample_window
+
+
+@dataclass
+class Obstacles:
+    """What the robot can see now: a static clearance function (metres -> metres) and moving discs."""
+
+    static: object  # callable (x_m [..], y_m [..]) -> clearance [..] in metres
+    positions: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # [o, 2] metres
+    velocities: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # [o, 2] m/s
+    radii: np.ndarray = field(default_factory=lambda: np.zeros(0))  # [o] metres
+
+
+@dataclass
+class StepResult:
+    """The command and everything the step evaluated (for tests, plots and the dashboard)."""
+
+    v: float
+    w: float
+    best: int  # index of the chosen sample, -1 when nothing was admissible (braking)
+    samples_v: np.ndarray
+    samples_w: np.ndarray
+    xs: np.ndarray  # [n, M+1] predicted positions (metres), k = 0..M
+    ys: np.ndarray
+    ths: np.ndarray
+    n_pred: int  # the prediction is xs[:, :n_pred + 1]
+    check_len: np.ndarray  # [n] number of steps (after k = 0) in each sample's admissibility check
+    clearance_check: np.ndarray  # [n] min clearance over the check horizon
+    clearance_pred: np.ndarray  # [n] min clearance over the prediction (the dist critic's input)
+    threshold: float  # the admissibility bar used this step
+    admissible: np.ndarray  # [n] bool
+    normalised: dict[str, np.ndarray]  # critic -> [n] normalised scores (0 where inadmissible)
+    total: np.ndarray  # [n] weighted sum (-inf where inadmissible)
+
+
+class DWAPlanner:
+    """A DWA local planner: its kinematic limits, its config (critics and weights) and the step."""
+
+    def __init__(self, name: str, robot: RobotLimits, config: DWAConfig):
+        self.name, self.robot, self.config = name, robot, config
+        self.critics = [CRITICS[c] for c in config.critic_names()]
+        c, r = config, robot
+        self.n_pred = max(1, int(round(c.predict_time / c.dt)))
+        horizon = c.predict_time
+        if c.braking:
+            horizon = max(horizon, c.dt + r.v_max / (2.0 * r.acc))
+        self.n_steps = max(self.n_pred, int(math.ceil(horizon / c.dt - 1e-9)))
+        self.times = np.arange(self.n_steps + 1) * c.dt  # [M+1]
+
+    def check_steps(self, v: np.ndarray) -> np.ndarray:
+        """Per sample: how many prediction steps (after k = 0) the admissibility check covers."""
+        c, r = self.config, self.robot
+        if not c.braking:
+            return np.full(v.shape, self.n_pred)
+        t_stop = c.dt + v / (2.0 * r.acc)  # time at constant v to cover v·dt + v²/(2a)
+        return np.clip(
+            np.ceil(np.maximum(c.predict_time, t_stop) / c.dt - 1e-9).astype(int), self.n_pred, self.n_steps
+        )
+
+    def step(
+        self,
+        pose: tuple[float, float, float],
+        vel: tuple[float, float],
+        obs: Obstacles,
+        target: tuple[float, float],
+        start: tuple[float, float],
+    ) -> StepResult:
+        """One control step from `pose` (x, y, θ in metres/radians) and current `vel` (v, ω)."""
+        c, r = self.config, self.robot
+        x0, y0, th0 = pose
+        V, W = sample_window(vel[0], vel[1], r, c.dt)
+        # 2. predicted trajectories, [n, M+1]
+        xs, ys, ths = arc(x0, y0, th0, V[:, None], W[:, None], self.times[None, :])
+        # 3. clearance of every predicted point
+        clear = obs.static(xs, ys)
+        if len(obs.radii):
+            tau = self.times if c.predict_dynamic else np.zeros_like(self.times)
+            ox = obs.positions[:, 0, None] + obs.velocities[:, 0, None] * tau[None, :]  # [o, M+1]
+            oy = obs.positions[:, 1, None] + obs.velocities[:, 1, None] * tau[None, :]
+            d = np.hypot(xs[None] - ox[:, None, :], ys[None] - oy[:, None, :]) - obs.radii[:, None, None]
+            clear = np.minimum(clear, d.min(axis=0))
+        # 4. admissibility over each sample's check horizon
+        n_check = self.check_steps(V)
+        k = np.arange(self.n_steps + 1)
+        in_check = k[None, :] <= n_check[:, None]
+        clearance_check = np.where(in_check, clear, np.inf).min(axis=1)
+        clearance_pred = clear[:, : self.n_pred + 1].min(axis=1)
+        now = float(clear[0, 0])  # the k = 0 point is the robot's position for every sample
+        threshold = min(c.safe_distance, now)
+        admissible = clearance_check >= threshold - 1e-12
+        # 5. critics, normalisation, weighted sum
+        normalised: dict[str, np.ndarray] = {}
+        total = np.full(V.shape, -np.inf)
+        if admissible.any():
+            ci = CriticInput(
+                v=V,
+                w=W,
+                end_x=xs[:, self.n_pred],
+                end_y=ys[:, self.n_pred],
+                end_th=ths[:, self.n_pred],
+                clearance=clearance_pred,
+                cur=(x0, y0),
+                start=start,
+                target=target,
+                dist_cap=c.dist_cap,
+                dist_bound=r.v_max * self.n_pred * c.dt,
+            )
+            acc = np.zeros(V.shape)
+            for cr in self.critics:
+                raw = cr.score(ci)
+                normalised[cr.name] = cr.normalise(raw, admissible, ci)
+                acc += getattr(c, cr.weight_key) * normalised[cr.name]
+            total = np.where(admissible, acc, -np.inf)
+            best = int(np.argmax(total))
+            v_cmd, w_cmd = float(V[best]), float(W[best])
+        else:
+            best = -1
+            v_cmd, w_cmd = self.brake(vel)
+        return StepResult(
+            v=v_cmd,
+            w=w_cmd,
+            best=best,
+            samples_v=V,
+            samples_w=W,
+            xs=xs,
+            ys=ys,
+            ths=ths,
+            n_pred=self.n_pred,
+            check_len=n_check,
+            clearance_check=clearance_check,
+            clearance_pred=clearance_pred,
+            threshold=threshold,
+            admissible=admissible,
+            normalised=normalised,
+            total=total,
+        )
+
+    def brake(self, vel: tuple[float, float]) -> tuple[float, float]:
+        """The strongest braking the window allows, keeping the curvature ω/v where it can."""
+        v, w = vel
+        v_lo, _, w_lo, w_hi = dynamic_window(v, w, self.robot, self.config.dt)
+        v_new = v_lo
+        w_new = w * (v_new / v) if v > 1e-12 else 0.0
+        return v_new, float(min(max(w_new, w_lo), w_hi))
+
+
+# ----------------------------------------------------------------------------------------- registry
+@dataclass(frozen=True)
+class LocalPlannerInfo:
+    name: str
+    critics: str
+    summary: str
+
+
+LOCAL_PLANNERS: dict[str, LocalPlannerInfo] = {
+    info.name: info
+    for info in (
+        LocalPlannerInfo(
+            "dwa", "heading,dist,velocity", "traditional DWA: Eq. 4 with the normalisation of Eq. 5"
+        ),
+        LocalPlannerInfo(
+            "improved-dwa",
+            "heading,dist,velocity,DIST",
+            "the paper's improved DWA: Eq. 7, adding the path-length progress DIST of Eq. 6",
+        ),
+    )
+}
+
+
+def local_planner_names() -> list[str]:
+    return list(LOCAL_PLANNERS)
+
+
+def default_config(name: str) -> DWAConfig:
+    """The DWAConfig a local planner starts from (its critics set; everything else the shared defaults)."""
+    if name not in LOCAL_PLANNERS:
+        raise ParamError("local", f"unknown local planner {name!r}; known: {', '.join(LOCAL_PLANNERS)}")
+    return DWAConfig(critics=LOCAL_PLANNERS[name].critics)
+
+
+def make_local_planner(
+    name: str, robot: RobotLimits | None = None, config: DWAConfig | None = None
+) -> DWAPlanner:
+    cfg = config if config is not None else default_config(name)
+    return DWAPlanner(name, robot or RobotLimits(), cfg)

@@ -1,0 +1,447 @@
+"""Global + local planning fused in one simulated episode (section 3.2 of the paper).
+
+The global planner (`planners.base.make_planner(name).plan`) plans on the map *as known*: known obstacles
+only at first. Its path's waypoints are the sub-goals. Each control period the robot:
+
+1. senses: unknown obstacles within sensor range join its local map (and stay); moving obstacles within
+   range are perceived with their positions and velocities (`world.World`);
+2. replans globally, from its current cell on the map as now known, when a newly seen obstacle comes
+   within the robot's radius of the rest of the current global path (``replan_on_block``);
+3. checks the goal (within ``goal_tolerance``: success) and switches to the next sub-goal within
+   ``waypoint_radius`` of the current one;
+4. runs one DWA step (`planner.DWAPlanner`) toward the current sub-goal, or a recovery manoeuvre;
+5. moves along the exact arc for one period, advances the moving obstacles, and checks for a collision
+   (true clearance to a static obstacle square, or to a moving obstacle's disc, below the robot's radius:
+   the episode ends with reason ``collision``).
+
+Stuck detection and recovery: progress is the remaining route length, the distance to the current sub-goal
+plus the global path's length from there to the goal. If it has not shrunk by ``stuck_progress`` for
+``stuck_time`` the robot is stuck. Recovery: brake to a standstill; mark the narrowest place on the route
+ahead (if it is narrower than the safe distance, which the DWA cannot pass) as blocked for the global
+planner; replan from the current pose on the map as now known; rotate in place to face the new path; carry
+on. (The rotation comes after the replanning, not before: the robot's sensing is all-round, so turning first
+would reveal nothing, while turning toward the new path is what lets a robot with ω_max = 0.23 rad/s take
+it.) After ``max_recoveries`` recoveries the next stuck ends the episode with reason ``stuck``; so does a
+replan that finds no path. ``timeout`` ends it with reason ``timeout``.
+
+Units: metres inside; the `Episode` reports positions in map coordinates (grid units) for drawing, and
+lengths in both.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..base import make_planner
+from ..grid import GridMap
+from ..params import ParamError, as_dict
+from .config import DWAConfig, RobotLimits, SimConfig, split_overrides
+from .planner import DWAPlanner, Obstacles, default_config, make_local_planner
+from .window import dynamic_window, step, wrap
+from .world import World, point_square_distance
+
+
+@dataclass
+class GlobalPath:
+    t: float
+    reason: str  # "initial", "blocked", "stuck"
+    path: np.ndarray  # [k, 2] grid units
+
+
+@dataclass
+class Episode:
+    """The outcome of one simulated run. Positions are in map coordinates (grid units)."""
+
+    map: str
+    global_planner: str
+    local: str
+    seed: int
+    success: bool
+    reason: str  # goal | timeout | collision | stuck
+    collisions: int
+    replans: int
+    recoveries: int
+    time_s: float
+    length_grid: float
+    length_m: float
+    min_clearance_static: float  # metres, to the true static obstacles' boundaries
+    min_clearance_dynamic: float  # metres, to the moving obstacles' discs (inf without any)
+    trajectory: np.ndarray  # [T, 6] rows t, x, y (grid units), θ (rad), v (m/s), ω (rad/s)
+    obstacles: list[dict[str, Any]]  # per moving obstacle: radius (m), phase, positions [T, 2] grid units
+    global_paths: list[GlobalPath]
+    events: list[dict[str, Any]]
+    resolution: float
+    config: dict[str, Any] = field(default_factory=dict)
+    steps: int = 0
+    wall_s: float = 0.0
+
+    @property
+    def speedup(self) -> float:
+        """Simulated seconds per wall-clock second."""
+        return self.time_s / self.wall_s if self.wall_s > 0 else math.inf
+
+    def to_json(self, trajectory: bool = True) -> dict[str, Any]:
+        def num(x: float) -> float | None:
+            return None if not math.isfinite(x) else round(float(x), 6)
+
+        out: dict[str, Any] = {
+            "map": self.map,
+            "global": self.global_planner,
+            "local": self.local,
+            "seed": self.seed,
+            "success": self.success,
+            "reason": self.reason,
+            "collisions": self.collisions,
+            "replans": self.replans,
+            "recoveries": self.recoveries,
+            "time_s": num(self.time_s),
+            "length": {"grid": num(self.length_grid), "m": num(self.length_m)},
+            "min_clearance_static": num(self.min_clearance_static),
+            "min_clearance_dynamic": num(self.min_clearance_dynamic),
+            "resolution": self.resolution,
+            "steps": self.steps,
+            "global_path": [[round(float(x), 6), round(float(y), 6)] for x, y in self.global_paths[0].path]
+            if self.global_paths
+            else [],
+            "global_paths": [
+                {
+                    "t": round(g.t, 6),
+                    "reason": g.reason,
+                    "path": [[round(float(x), 6), round(float(y), 6)] for x, y in g.path],
+                }
+                for g in self.global_paths
+            ],
+            "events": self.events,
+            "config": self.config,
+        }
+        if trajectory:
+            out["trajectory"] = [[round(float(v), 6) for v in row] for row in self.trajectory]
+            out["obstacles"] = [
+                {
+                    "radius": o["radius"],
+                    "speed": o["speed"],
+                    "phase": round(o["phase"], 6),
+                    "trajectory": [[round(float(x), 6), round(float(y), 6)] for x, y in o["positions"]],
+                }
+                for o in self.obstacles
+            ]
+        return out
+
+
+def path_length(pts: np.ndarray) -> float:
+    return float(np.hypot(*np.diff(np.asarray(pts, float), axis=0).T).sum()) if len(pts) > 1 else 0.0
+
+
+def _densify(poly: np.ndarray, spacing: float) -> np.ndarray:
+    """Points along a polyline at most `spacing` apart (its vertices included)."""
+    out = [poly[:1]]
+    for a, b in zip(poly[:-1], poly[1:]):
+        n = max(1, int(math.ceil(float(np.hypot(*(b - a))) / spacing)))
+        f = np.arange(1, n + 1)[:, None] / n
+        out.append(a + (b - a) * f)
+    return np.vstack(out)
+
+
+class _Route:
+    """The current global path as sub-goals, with the remaining length after each waypoint (metres)."""
+
+    def __init__(self, path_grid: np.ndarray, res: float):
+        self.grid = np.asarray(path_grid, dtype=np.float64)
+        self.pts = self.grid * res
+        seg = np.hypot(*np.diff(self.pts, axis=0).T) if len(self.pts) > 1 else np.zeros(0)
+        self.rem_after = np.concatenate([np.cumsum(seg[::-1])[::-1], [0.0]])  # [k]: from waypoint i to goal
+        self.i = 1 if len(self.pts) > 1 else 0  # current sub-goal (waypoint 0 is where we started)
+
+    def target(self) -> tuple[float, float]:
+        return float(self.pts[self.i, 0]), float(self.pts[self.i, 1])
+
+    def remaining(self, x: float, y: float) -> float:
+        return float(math.hypot(self.pts[self.i, 0] - x, self.pts[self.i, 1] - y) + self.rem_after[self.i])
+
+    def ahead(self, x: float, y: float) -> np.ndarray:
+        """The rest of the route from the robot, in metres: [p, 2]."""
+        return np.vstack([[x, y], self.pts[self.i :]])
+
+
+def simulate(
+    gm: GridMap,
+    global_planner: str = "improved",
+    local: str = "improved-dwa",
+    seed: int = 0,
+    config: dict[str, Any] | None = None,
+    *,
+    robot: RobotLimits | None = None,
+    dwa: DWAConfig | None = None,
+    sim: SimConfig | None = None,
+    global_overrides: dict[str, Any] | None = None,
+    record_steps: bool = False,
+) -> Episode:
+    """Run one episode on `gm` (see the module docstring). `config` holds ``key=value`` overrides of
+    `RobotLimits`, `DWAConfig` and `SimConfig`; keys starting ``global.`` go to the global planner.
+    With `record_steps` each DWA `StepResult` is kept in ``episode.config['_steps']`` (tests only)."""
+    if not isinstance(seed, int) or isinstance(seed, bool):
+        raise ParamError("seed", f"must be an integer, got {seed!r}")
+    gm.validate()
+    local_over: dict[str, Any] = {}
+    glob_over = dict(global_overrides or {})
+    for k, v in (config or {}).items():
+        if k.startswith("global."):
+            glob_over[k[len("global.") :]] = v
+        else:
+            local_over[k] = v
+    robot, dwa, sim = split_overrides(local_over, robot, dwa or default_config(local), sim)
+    planner = make_local_planner(local, robot, dwa)
+    gplanner = make_planner(global_planner, glob_over)
+    return _Simulation(gm, gplanner, global_planner, planner, sim, seed, record_steps).run()
+
+
+class _Simulation:
+    def __init__(
+        self,
+        gm: GridMap,
+        gplanner: Any,
+        gname: str,
+        planner: DWAPlanner,
+        sim: SimConfig,
+        seed: int,
+        record_steps: bool,
+    ):
+        self.gm, self.gplanner, self.gname, self.planner, self.sim, self.seed = (
+            gm,
+            gplanner,
+            gname,
+            planner,
+            sim,
+            seed,
+        )
+        self.robot, self.dwa = planner.robot, planner.config
+        self.res = float(gm.resolution)
+        self.world = World(gm, seed, sim.sensor_range, sim.field_subdivisions)
+        self.virtual_blocked = np.zeros(gm.cells.shape, dtype=bool)
+        self.events: list[dict[str, Any]] = []
+        self.global_paths: list[GlobalPath] = []
+        self.record_steps = record_steps
+        self.step_log: list[Any] = []
+
+    # ------------------------------------------------------------------------------ global planning
+    def _plan(self, x: float, y: float, t: float, reason: str) -> _Route | None:
+        cx, cy = round(x / self.res), round(y / self.res)
+        cx = min(max(cx, 0), self.gm.width - 1)
+        cy = min(max(cy, 0), self.gm.height - 1)
+        for extra in (self.virtual_blocked, None):
+            if extra is not None and not extra.any():
+                continue
+            km = self.world.known_map(extra)
+            km.start = (cx, cy)
+            res = self.gplanner.plan(km, (cx, cy), self.gm.goal)
+            if res.found and len(res.path):
+                path = np.asarray(res.path, dtype=np.float64)
+                self.global_paths.append(GlobalPath(t=t, reason=reason, path=path))
+                return _Route(path, self.res)
+        return None
+
+    def _blocked_by(self, route: _Route, x: float, y: float, newly: np.ndarray) -> bool:
+        pts = _densify(route.ahead(x, y) / self.res, 0.1)
+        d = point_square_distance(pts[:, 0], pts[:, 1], newly).min()
+        return bool(d * self.res < self.robot.radius)
+
+    def _mark_pinch(self, route: _Route, x: float, y: float) -> tuple[int, int] | None:
+        """Block the narrowest place of the route ahead (within sensor range) if the DWA cannot pass it."""
+        pts = _densify(route.ahead(x, y), 0.1 * self.res)
+        along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
+        pts = pts[along <= self.sim.sensor_range]
+        clear = self.world.static_clearance(pts[:, 0], pts[:, 1])
+        j = int(np.argmin(clear))
+        if clear[j] >= self.dwa.safe_distance:
+            return None
+        cx, cy = round(pts[j, 0] / self.res), round(pts[j, 1] / self.res)
+        here = (round(x / self.res), round(y / self.res))
+        if (cx, cy) in (here, tuple(self.gm.goal)) or not self.gm.in_bounds(cx, cy):
+            return None
+        self.virtual_blocked[cy, cx] = True
+        return (cx, cy)
+
+    # ------------------------------------------------------------------------------ the episode
+    def run(self) -> Episode:
+        wall0 = time.perf_counter()
+        gm, sim, dwa, robot, res = self.gm, self.sim, self.dwa, self.robot, self.res
+        dt = dwa.dt
+        start = (gm.start[0] * res, gm.start[1] * res)
+        goal = (gm.goal[0] * res, gm.goal[1] * res)
+        x, y = start
+        v = w = 0.0
+        t = 0.0
+        route = self._plan(x, y, t, "initial")
+        reason = ""
+        if route is None:
+            reason = "stuck"
+            self.events.append({"t": 0.0, "kind": "no_path"})
+            th = 0.0
+        else:
+            tx, ty = route.target()
+            th = math.atan2(ty - y, tx - x) if (tx, ty) != (x, y) else 0.0  # start facing the first sub-goal
+        replans = recoveries = collisions = 0
+        rows: list[tuple[float, ...]] = [(t, x / res, y / res, th, v, w)]
+        obst_pos: list[np.ndarray] = [self.world.moving_positions(t) / res]
+        min_static = float(self.world.static_clearance(np.array([x]), np.array([y]), truth=True)[0])
+        min_dyn = self.world.dynamic_clearance(x, y, t)
+        best_rem = route.remaining(x, y) if route else math.inf
+        t_best = 0.0
+        mode = "drive"  # drive | brake | rotate
+        heading_goal = 0.0
+        n_steps = 0
+        max_steps = int(math.ceil(sim.timeout / dt))
+
+        while not reason:
+            assert route is not None
+            # 1. sense
+            newly = self.world.sense_static(x, y)
+            if len(newly):
+                self.events.append({"t": round(t, 6), "kind": "seen", "cells": newly.astype(int).tolist()})
+                # 2. replan when the new obstacle blocks the rest of the path
+                if sim.replan_on_block and mode == "drive" and self._blocked_by(route, x, y, newly):
+                    new_route = self._plan(x, y, t, "blocked")
+                    replans += 1
+                    self.events.append(
+                        {"t": round(t, 6), "kind": "replan", "why": "blocked", "found": new_route is not None}
+                    )
+                    if new_route is None:
+                        reason = "stuck"
+                        break
+                    route = new_route
+                    best_rem, t_best = route.remaining(x, y), t
+            # 3. goal and sub-goal switching
+            if math.hypot(goal[0] - x, goal[1] - y) <= sim.goal_tolerance:
+                reason = "goal"
+                break
+            while (
+                route.i < len(route.pts) - 1
+                and math.hypot(route.pts[route.i, 0] - x, route.pts[route.i, 1] - y) <= sim.waypoint_radius
+            ):
+                route.i += 1
+            if n_steps >= max_steps:
+                reason = "timeout"
+                break
+            # stuck detection on the remaining route length
+            rem = route.remaining(x, y)
+            if rem < best_rem - sim.stuck_progress:
+                best_rem, t_best = rem, t
+            if mode == "drive" and t - t_best > sim.stuck_time:
+                recoveries += 1
+                self.events.append({"t": round(t, 6), "kind": "stuck", "recovery": recoveries})
+                if recoveries > sim.max_recoveries:
+                    reason = "stuck"
+                    break
+                mode = "brake"
+            # 4. command
+            if mode == "drive":
+                per = self.world.perceive(x, y, t)
+                obs = Obstacles(
+                    static=self.world.static_clearance,
+                    positions=per.positions,
+                    velocities=per.velocities,
+                    radii=per.radii,
+                )
+                sr = self.planner.step((x, y, th), (v, w), obs, route.target(), start)
+                if self.record_steps:
+                    self.step_log.append((t, sr, self.world.local_blocked.copy(), per))
+                if sr.best < 0 and (not self.events or self.events[-1]["kind"] != "no_admissible"):
+                    self.events.append({"t": round(t, 6), "kind": "no_admissible"})
+                v_cmd, w_cmd = sr.v, sr.w
+            elif mode == "brake":
+                v_cmd, w_cmd = self.planner.brake((v, w))
+                if v_cmd <= 1e-9 and abs(w_cmd) <= 1e-9:
+                    v_cmd, w_cmd = 0.0, 0.0
+                    pinch = self._mark_pinch(route, x, y)
+                    if pinch is not None:
+                        self.events.append({"t": round(t, 6), "kind": "blocked_pinch", "cell": list(pinch)})
+                    new_route = self._plan(x, y, t, "stuck")
+                    replans += 1
+                    self.events.append(
+                        {"t": round(t, 6), "kind": "replan", "why": "stuck", "found": new_route is not None}
+                    )
+                    if new_route is None:
+                        reason = "stuck"
+                        break
+                    route = new_route
+                    tx, ty = route.target()
+                    heading_goal = math.atan2(ty - y, tx - x)
+                    mode = "rotate"
+            else:  # rotate in place toward the new path
+                err = float(wrap(heading_goal - th))
+                _, _, w_lo, w_hi = dynamic_window(0.0, w, robot, dt)
+                if abs(err) <= sim.recovery_heading_tol:
+                    w_cmd = min(max(0.0, w_lo), w_hi)  # come to rest, then drive on
+                    if abs(w) <= 1e-9:
+                        mode = "drive"
+                        best_rem, t_best = route.remaining(x, y), t
+                else:
+                    # the fastest turn that can still stop at the target heading (ω² <= 2·α·|err|)
+                    w_want = math.copysign(min(robot.w_max, math.sqrt(2.0 * robot.ang_acc * abs(err))), err)
+                    w_cmd = min(max(w_want, w_lo), w_hi)
+                v_cmd = 0.0
+            # 5. move, advance time, check collisions
+            x, y, th = step(x, y, th, v_cmd, w_cmd, dt)
+            v, w = v_cmd, w_cmd
+            t = round(t + dt, 9)
+            n_steps += 1
+            rows.append((t, x / res, y / res, th, v, w))
+            obst_pos.append(self.world.moving_positions(t) / res)
+            cs = float(self.world.static_clearance(np.array([x]), np.array([y]), truth=True)[0])
+            cd = self.world.dynamic_clearance(x, y, t)
+            min_static, min_dyn = min(min_static, cs), min(min_dyn, cd)
+            if cs < robot.radius or cd < robot.radius:
+                collisions += 1
+                self.events.append(
+                    {
+                        "t": round(t, 6),
+                        "kind": "collision",
+                        "with": "static" if cs < robot.radius else "dynamic",
+                    }
+                )
+                reason = "collision"
+
+        traj = np.array(rows, dtype=np.float64)
+        length_grid = path_length(traj[:, 1:3])
+        obst = np.array(obst_pos)  # [T, o, 2]
+        obstacles = [
+            {"radius": m.radius, "speed": m.speed, "phase": m.phase, "positions": obst[:, i, :]}
+            for i, m in enumerate(self.world.moving)
+        ]
+        cfg = {
+            "robot": as_dict(robot),
+            "dwa": as_dict(dwa),
+            "sim": as_dict(sim),
+            "global": as_dict(self.gplanner.config) if hasattr(self.gplanner, "config") else {},
+        }
+        if self.record_steps:
+            cfg["_steps"] = self.step_log
+        return Episode(
+            map=gm.name,
+            global_planner=self.gname,
+            local=self.planner.name,
+            seed=self.seed,
+            success=reason == "goal",
+            reason=reason,
+            collisions=collisions,
+            replans=replans,
+            recoveries=recoveries,
+            time_s=t,
+            length_grid=length_grid,
+            length_m=length_grid * res,
+            min_clearance_static=min_static,
+            min_clearance_dynamic=min_dyn,
+            trajectory=traj,
+            obstacles=obstacles,
+            global_paths=self.global_paths,
+            events=self.events,
+            resolution=res,
+            config=cfg,
+            steps=n_steps,
+            wall_s=time.perf_counter() - wall0,
+        )

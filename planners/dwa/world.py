@@ -1,0 +1,258 @@
+"""The simulated world of the local planner: static distances, moving obstacles and what the robot has seen.
+
+Distance to obstacle squares
+----------------------------
+An obstacle cell (x, y) is the closed square [x-.5, x+.5] x [y-.5, y+.5]; clearance is the Euclidean
+distance to the union of those squares, not to their centres. `BoundaryDistanceField` computes it with one
+exact Euclidean distance transform (scipy) on a lattice of k points per cell side whose lines include every
+cell boundary. Because every square's edges lie on lattice lines, the nearest point of a square to a lattice
+point is itself a lattice point, so the transform is *exact* at every lattice point. Between lattice points
+the field is interpolated bilinearly; the distance is 1-Lipschitz, so the error is at most one lattice
+spacing h = 1/k cells and in practice far smaller (`tests/test_dwa_world.py` measures it against a
+brute-force point-to-square oracle). Outside the map counts as obstacle: the robot is enclosed.
+
+Moving obstacles
+----------------
+Each `DynamicObstacle` travels its polyline at its speed, reverses at either end (ping-pong), and starts at
+`phase` (a fraction of the round trip; drawn from the episode's seed when the map leaves it unset).
+
+Sensing
+-------
+Known obstacles (and STEP cells, which the local planner does not try to cross) are always in the local
+map. An UNKNOWN cell joins it once the nearest point of its square has come within the sensor range, and it
+stays there (the robot remembers what it saw). Moving obstacles are perceived, with their true positions and
+velocities, while within the sensor range. There is no occlusion: the paper's simulation assumes the robot
+"can accurately acquire environmental information".
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.ndimage import distance_transform_edt
+
+from ..grid import Cell, DynamicObstacle, GridMap
+
+
+class BoundaryDistanceField:
+    """Distance (grid units) from any point to the union of the obstacle squares of `blocked` [H, W]."""
+
+    def __init__(self, blocked: np.ndarray, subdivisions: int = 10):
+        if subdivisions < 1:
+            raise ValueError("subdivisions must be >= 1")
+        k = int(subdivisions)
+        h, w = blocked.shape
+        # Pad with one ring of obstacle cells: outside the map is not traversable.
+        pad = np.ones((h + 2, w + 2), dtype=bool)
+        pad[1:-1, 1:-1] = blocked
+        self.k, self.h_cells, self.w_cells = k, h, w
+        self.step = 1.0 / k
+        self.x0 = self.y0 = -1.5  # lattice origin: the padded grid's lower-left corner
+
+        # A lattice point on a cell boundary belongs to the squares on both sides (closed squares).
+        def owners(n_cells: int) -> tuple[np.ndarray, np.ndarray]:
+            j = np.arange(n_cells * k + 1)
+            hi = np.minimum(j // k, n_cells - 1)
+            lo = np.where((j % k == 0) & (j > 0), j // k - 1, hi)
+            return lo, hi
+
+        ylo, yhi = owners(h + 2)
+        xlo, xhi = owners(w + 2)
+        fine = pad[np.ix_(ylo, xlo)] | pad[np.ix_(ylo, xhi)] | pad[np.ix_(yhi, xlo)] | pad[np.ix_(yhi, xhi)]
+        self.lattice = distance_transform_edt(~fine, sampling=self.step)
+        self.blocked = blocked.copy()
+
+    def __call__(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Bilinear interpolation of the exact lattice distances at points (x, y) in grid units."""
+        x = np.asarray(x, dtype=np.float64)
+        y = np.asarray(y, dtype=np.float64)
+        ny, nx = self.lattice.shape
+        u = np.clip((x - self.x0) * self.k, 0.0, nx - 1.000001)
+        v = np.clip((y - self.y0) * self.k, 0.0, ny - 1.000001)
+        i = u.astype(np.intp)
+        j = v.astype(np.intp)
+        fu = u - i
+        fv = v - j
+        L = self.lattice
+        d00 = L[j, i]
+        d01 = L[j, i + 1]
+        d10 = L[j + 1, i]
+        d11 = L[j + 1, i + 1]
+        return (d00 * (1 - fu) + d01 * fu) * (1 - fv) + (d10 * (1 - fu) + d11 * fu) * fv
+
+
+def point_square_distance(px: np.ndarray, py: np.ndarray, cells: np.ndarray) -> np.ndarray:
+    """Exact distance (grid units) from points [n] to cell squares [m, 2] (x, y): array [n, m]."""
+    dx = np.maximum(np.abs(np.asarray(px, float)[:, None] - cells[None, :, 0]) - 0.5, 0.0)
+    dy = np.maximum(np.abs(np.asarray(py, float)[:, None] - cells[None, :, 1]) - 0.5, 0.0)
+    return np.hypot(dx, dy)
+
+
+# --------------------------------------------------------------------------------------- moving obstacles
+@dataclass(frozen=True)
+class MovingObstacle:
+    """A `DynamicObstacle` resolved for simulation: polyline in metres, cumulative lengths, start offset."""
+
+    points: np.ndarray  # [p, 2] metres
+    cum: np.ndarray  # [p] cumulative length along the polyline, metres
+    speed: float  # m/s
+    radius: float  # m
+    phase: float  # in [0, 1): start position as a fraction of the round trip
+
+    @property
+    def length(self) -> float:
+        return float(self.cum[-1])
+
+    def arc_position(self, t: float | np.ndarray) -> np.ndarray:
+        """Distance travelled along the polyline at time t, folded into [0, L] (ping-pong)."""
+        L = self.length
+        if L <= 0.0:
+            return np.zeros_like(np.asarray(t, dtype=float))
+        s = (self.phase * 2.0 * L + self.speed * np.asarray(t, dtype=float)) % (2.0 * L)
+        return np.where(s > L, 2.0 * L - s, s)
+
+    def direction_sign(self, t: float) -> float:
+        """+1 while travelling from the first point to the last, -1 on the way back."""
+        L = self.length
+        if L <= 0.0 or self.speed == 0.0:
+            return 0.0
+        s = (self.phase * 2.0 * L + self.speed * t) % (2.0 * L)
+        return 1.0 if s < L else -1.0
+
+    def position(self, t: float | np.ndarray) -> np.ndarray:
+        """Position(s) in metres at time(s) t: shape [2] or [n, 2]."""
+        s = self.arc_position(t)
+        seg = np.clip(np.searchsorted(self.cum, s, side="right") - 1, 0, len(self.cum) - 2)
+        seg_len = self.cum[seg + 1] - self.cum[seg]
+        f = np.where(seg_len > 0, (s - self.cum[seg]) / np.where(seg_len > 0, seg_len, 1.0), 0.0)
+        a = self.points[seg]
+        b = self.points[seg + 1]
+        return a + (b - a) * np.asarray(f)[..., None]
+
+    def velocity(self, t: float) -> np.ndarray:
+        """Velocity in m/s at time t (along the current segment, in the current direction)."""
+        L = self.length
+        if L <= 0.0 or self.speed == 0.0:
+            return np.zeros(2)
+        s = float(self.arc_position(t))
+        sign = self.direction_sign(t)
+        # the segment the obstacle is on, looking a hair ahead in its direction of travel
+        s_probe = min(max(s + 1e-9 * sign, 0.0), L)
+        seg = int(np.clip(np.searchsorted(self.cum, s_probe, side="right") - 1, 0, len(self.cum) - 2))
+        d = self.points[seg + 1] - self.points[seg]
+        n = float(np.hypot(*d))
+        if n == 0.0:
+            return np.zeros(2)
+        return sign * self.speed * d / n
+
+
+def resolve_dynamic(obstacles: list[DynamicObstacle], resolution: float, seed: int) -> list[MovingObstacle]:
+    """Convert to metres and fix each obstacle's phase (the map's, else drawn from `seed`)."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for d in obstacles:
+        drawn = float(rng.random())  # drawn for every obstacle, so one map phase does not shift the others
+        phase = float(d.phase) if d.phase is not None else drawn
+        pts = np.asarray(d.path, dtype=np.float64) * resolution
+        cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
+        out.append(
+            MovingObstacle(points=pts, cum=cum, speed=float(d.speed), radius=float(d.radius), phase=phase)
+        )
+    return out
+
+
+# --------------------------------------------------------------------------------------------- world
+@dataclass
+class Perception:
+    """What the robot sees at one instant: moving obstacles within sensor range (metres, m/s)."""
+
+    positions: np.ndarray  # [n, 2]
+    velocities: np.ndarray  # [n, 2]
+    radii: np.ndarray  # [n]
+    ids: np.ndarray  # [n] indices into World.moving
+
+
+class World:
+    """Ground truth plus the robot's accumulated knowledge. Positions in metres; grids in cells."""
+
+    def __init__(self, gm: GridMap, seed: int, sensor_range: float, subdivisions: int = 10):
+        self.gm = gm
+        self.res = float(gm.resolution)
+        self.sensor_range = float(sensor_range)
+        self.subdivisions = int(subdivisions)
+        cells = gm.cells
+        self.true_blocked = (cells == Cell.OBSTACLE) | (cells == Cell.UNKNOWN) | (cells == Cell.STEP)
+        self.unknown_cells = np.argwhere(cells == Cell.UNKNOWN)[:, ::-1].astype(np.float64)  # (x, y)
+        self.unknown_seen = np.zeros(len(self.unknown_cells), dtype=bool)
+        self.local_blocked = (cells == Cell.OBSTACLE) | (cells == Cell.STEP)
+        self.true_field = BoundaryDistanceField(self.true_blocked, self.subdivisions)
+        self.local_field = BoundaryDistanceField(self.local_blocked, self.subdivisions)
+        self.moving = resolve_dynamic(gm.dynamic, self.res, seed)
+
+    # ----------------------------------------------------------------------------------- static
+    def static_clearance(self, x_m: np.ndarray, y_m: np.ndarray, *, truth: bool = False) -> np.ndarray:
+        """Metres from points (metres) to the nearest static obstacle boundary, seen (default) or true."""
+        f = self.true_field if truth else self.local_field
+        return f(np.asarray(x_m) / self.res, np.asarray(y_m) / self.res) * self.res
+
+    def sense_static(self, x_m: float, y_m: float) -> np.ndarray:
+        """Reveal unknown cells within sensor range; returns the newly seen cells [k, 2] (x, y)."""
+        if not len(self.unknown_cells) or self.unknown_seen.all():
+            return np.zeros((0, 2))
+        todo = ~self.unknown_seen
+        c = self.unknown_cells[todo]
+        d = point_square_distance(np.array([x_m / self.res]), np.array([y_m / self.res]), c)[0] * self.res
+        new = d <= self.sensor_range
+        if not new.any():
+            return np.zeros((0, 2))
+        idx = np.flatnonzero(todo)[new]
+        self.unknown_seen[idx] = True
+        newly = self.unknown_cells[idx]
+        self.local_blocked[newly[:, 1].astype(int), newly[:, 0].astype(int)] = True
+        self.local_field = BoundaryDistanceField(self.local_blocked, self.subdivisions)
+        return newly
+
+    def seen_unknown_cells(self) -> np.ndarray:
+        return self.unknown_cells[self.unknown_seen]
+
+    # ----------------------------------------------------------------------------------- moving
+    def moving_positions(self, t: float) -> np.ndarray:
+        if not self.moving:
+            return np.zeros((0, 2))
+        return np.array([m.position(t) for m in self.moving])
+
+    def moving_radii(self) -> np.ndarray:
+        return np.array([m.radius for m in self.moving], dtype=np.float64)
+
+    def perceive(self, x_m: float, y_m: float, t: float) -> Perception:
+        if not self.moving:
+            z = np.zeros((0, 2))
+            return Perception(z, z.copy(), np.zeros(0), np.zeros(0, dtype=int))
+        pos = self.moving_positions(t)
+        radii = self.moving_radii()
+        gap = np.hypot(pos[:, 0] - x_m, pos[:, 1] - y_m) - radii
+        ids = np.flatnonzero(gap <= self.sensor_range)
+        vel = np.array([self.moving[i].velocity(t) for i in ids]).reshape(-1, 2)
+        return Perception(pos[ids], vel, radii[ids], ids)
+
+    def dynamic_clearance(self, x_m: float, y_m: float, t: float) -> float:
+        """Metres from a point to the nearest moving obstacle's disc (inf without moving obstacles)."""
+        if not self.moving:
+            return math.inf
+        pos = self.moving_positions(t)
+        return float(np.min(np.hypot(pos[:, 0] - x_m, pos[:, 1] - y_m) - self.moving_radii()))
+
+    # ----------------------------------------------------------------------------------- map for replanning
+    def known_map(self, extra_blocked: np.ndarray | None = None) -> GridMap:
+        """The map as now known, for the global planner: unseen unknown cells are free, seen ones blocked."""
+        km = self.gm.copy()
+        unseen = self.unknown_cells[~self.unknown_seen].astype(int)
+        km.cells[unseen[:, 1], unseen[:, 0]] = Cell.FREE
+        seen = self.unknown_cells[self.unknown_seen].astype(int)
+        km.cells[seen[:, 1], seen[:, 0]] = Cell.OBSTACLE
+        if extra_blocked is not None:
+            km.cells[extra_blocked & (km.cells == Cell.FREE)] = Cell.OBSTACLE
+        km.dynamic = []
+        return km
