@@ -54,7 +54,7 @@ class Scenario:
 
 def parse_map(data: bytes, source: str, name: str) -> GridMap:
     """Parse `.map` bytes into a GridMap whose start/goal are the first and last free cells."""
-    lines = data.split(b"\n")
+    lines = data.splitlines()
     header: dict[str, str] = {}
     i = 0
     while True:
@@ -108,7 +108,7 @@ def parse_map(data: bytes, source: str, name: str) -> GridMap:
             line=len(lines),
             field="map",
         )
-    rows = [ln[:-1] if ln.endswith(b"\r") else ln for ln in lines[i : i + h]]
+    rows = lines[i : i + h]
     for r, row in enumerate(rows):
         if len(row) != w:
             raise MapError(
