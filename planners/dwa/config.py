@@ -208,6 +208,19 @@ class SimConfig:
         source="our choice (~11°)",
         help="the in-place rotation of a recovery stops within this of the new path's direction",
     )
+    lookahead: bool = param(
+        True,
+        source="our choice, beyond the paper: the improved A*'s waypoints sit at obstacle corners, which a "
+        "robot keeping 0.65 m cannot reach; without it the robot circles them",
+        help="advance to a later waypoint as soon as the straight line to it keeps the safe distance from "
+        "every seen obstacle",
+    )
+    route_braking: bool = param(
+        True,
+        source="our choice, beyond the paper: with ω_max = 0.23 rad/s a robot at 1 m/s turns on a 4.3 m radius, "
+        "so without it the robot orbits sharp corners and the goal",
+        help="slow down in time to stop at the goal and to take each sub-goal's turn within waypoint_radius",
+    )
     replan_on_block: bool = param(
         True,
         source="beyond the paper (issue 3)",

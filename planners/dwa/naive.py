@@ -36,6 +36,7 @@ def naive_step(
     obs: Obstacles,
     target: tuple[float, float],
     start: tuple[float, float],
+    speed_cap: float | None = None,
 ) -> tuple[float, float, int]:
     """(v, ω, index of the chosen sample or -1). `field` is in grid units; everything else in metres."""
     c, r = planner.config, planner.robot
@@ -77,6 +78,9 @@ def naive_step(
         clear_check.append(cc)
     threshold = min(c.safe_distance, now)
     adm = [clear_check[s] >= threshold - 1e-12 for s in range(n)]
+    if speed_cap is not None:
+        v_lim = max(speed_cap, min(float(u) for u in V))
+        adm = [adm[s] and float(V[s]) <= v_lim + 1e-12 for s in range(n)]
     if not any(adm):
         v, w = planner.brake(vel)
         return v, w, -1

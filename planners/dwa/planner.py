@@ -14,7 +14,9 @@ The step, top to bottom:
 4. Admissibility: a sample is admissible when the clearance along its check horizon never drops below the
    safe distance. If the robot is already closer than that (a moving obstacle came to it, or an obstacle
    appeared), the bar is its current clearance: a trajectory may not get any closer, so it can escape.
-   Samples outside the window are never generated.
+   Samples outside the window are never generated. A caller may pass a speed cap (the simulation's route
+   braking: slow enough to stop at the goal and to take the next turns); faster samples are inadmissible,
+   except the window's slowest speed when even that is above the cap.
 5. Score the admissible samples with the critics, normalise each over the admissible set (`critics`), add
    with the weights; the best sample is the command. Ties go to the lowest sample index (deterministic).
    If nothing is admissible, brake as hard as the window allows, keeping the curvature.
@@ -96,8 +98,10 @@ class DWAPlanner:
         obs: Obstacles,
         target: tuple[float, float],
         start: tuple[float, float],
+        speed_cap: float | None = None,
     ) -> StepResult:
-        """One control step from `pose` (x, y, θ in metres/radians) and current `vel` (v, ω)."""
+        """One control step from `pose` (x, y, θ in metres/radians) and current `vel` (v, ω), toward
+        `target`; `start` is the episode's start point (Eq. 6); `speed_cap` in m/s (see the docstring)."""
         c, r = self.config, self.robot
         x0, y0, th0 = pose
         V, W = sample_window(vel[0], vel[1], r, c.dt)
@@ -120,6 +124,9 @@ class DWAPlanner:
         now = float(clear[0, 0])  # the k = 0 point is the robot's position for every sample
         threshold = min(c.safe_distance, now)
         admissible = clearance_check >= threshold - 1e-12
+        if speed_cap is not None:
+            cap = max(speed_cap, float(V.min())) + 1e-12
+            admissible &= np.less_equal(V, cap)
         # 5. critics, normalisation, weighted sum
         normalised: dict[str, np.ndarray] = {}
         total = np.full(V.shape, -np.inf)

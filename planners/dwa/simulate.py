@@ -156,12 +156,53 @@ class _Route:
         seg = np.hypot(*np.diff(self.pts, axis=0).T) if len(self.pts) > 1 else np.zeros(0)
         self.rem_after = np.concatenate([np.cumsum(seg[::-1])[::-1], [0.0]])  # [k]: from waypoint i to goal
         self.i = 1 if len(self.pts) > 1 else 0  # current sub-goal (waypoint 0 is where we started)
+        self.along_wp = np.concatenate([[0.0], np.cumsum(seg)])  # route distance of each waypoint
+        self._profile: tuple[np.ndarray, np.ndarray] | None = None
 
     def target(self) -> tuple[float, float]:
         return float(self.pts[self.i, 0]), float(self.pts[self.i, 1])
 
     def remaining(self, x: float, y: float) -> float:
         return float(math.hypot(self.pts[self.i, 0] - x, self.pts[self.i, 1] - y) + self.rem_after[self.i])
+
+    def speed_cap(self, x: float, y: float, robot: RobotLimits, sim: SimConfig) -> float:
+        """The fastest the robot may go now and still stop at the goal and take the route's turns.
+
+        The route is resampled every 0.1 m; at each point k the total turning of the route within
+        ±`waypoint_radius` (d) of it, Δψ_k, needs a turning radius of at most R_k = 2d / Δψ_k (a circular arc
+        of length 2d), i.e. v_k <= ω_max·R_k; at the goal v = 0. Braking at `acc` over the route distance
+        s_k from the robot: v <= sqrt(v_k² + 2·acc·s_k); the cap is the minimum over the points ahead."""
+        if self._profile is None:
+            self._profile = self._turn_profile(robot, sim)
+        along, vk = self._profile
+        here = self.along_wp[self.i] - math.hypot(self.pts[self.i, 0] - x, self.pts[self.i, 1] - y)
+        ahead = along >= here
+        s = np.maximum(along[ahead] - here, 0.0)
+        return float(np.min(np.sqrt(vk[ahead] ** 2 + 2.0 * robot.acc * s)))
+
+    def _turn_profile(self, robot: RobotLimits, sim: SimConfig) -> tuple[np.ndarray, np.ndarray]:
+        h = 0.1
+        dense = _densify(self.pts, h)
+        seg = np.diff(dense, axis=0)
+        seg_len = np.hypot(*seg.T)
+        keep = seg_len > 1e-12
+        dense = np.vstack([dense[:1], dense[1:][keep]])
+        seg, seg_len = seg[keep], seg_len[keep]
+        along = np.concatenate([[0.0], np.cumsum(seg_len)])
+        v = np.full(len(dense), robot.v_max)
+        if len(seg) >= 2:
+            psi = np.arctan2(seg[:, 1], seg[:, 0])
+            dpsi = np.abs(wrap(np.diff(psi)))  # turning at interior point k = 1..n-2
+            turn_cum = np.concatenate([[0.0], np.cumsum(dpsi)])  # turning up to interior point index
+            ak = along[1:-1]  # along-position of each interior point
+            d = sim.waypoint_radius
+            lo = np.searchsorted(ak, along - d, side="left")
+            hi = np.searchsorted(ak, along + d, side="right")
+            turn = turn_cum[hi] - turn_cum[lo]
+            with np.errstate(divide="ignore"):
+                v = np.minimum(robot.v_max, np.where(turn > 1e-9, robot.w_max * 2.0 * d / turn, np.inf))
+        v[-1] = 0.0
+        return along, v
 
     def ahead(self, x: float, y: float) -> np.ndarray:
         """The rest of the route from the robot, in metres: [p, 2]."""
@@ -250,6 +291,45 @@ class _Simulation:
         d = point_square_distance(pts[:, 0], pts[:, 1], newly).min()
         return bool(d * self.res < self.robot.radius)
 
+    def _advance(self, route: _Route, x: float, y: float) -> None:
+        """Sub-goal switching: past every waypoint within `waypoint_radius`, then the lookahead."""
+        while (
+            route.i < len(route.pts) - 1
+            and math.hypot(route.pts[route.i, 0] - x, route.pts[route.i, 1] - y) <= self.sim.waypoint_radius
+        ):
+            route.i += 1
+        if self.sim.lookahead:
+            route.i = self._lookahead(route, x, y)
+
+    def _lookahead(self, route: _Route, x: float, y: float, depth: int = 4) -> int:
+        """The farthest of the next `depth` waypoints whose straight line from the robot keeps the safe
+        distance from every seen obstacle, so the DWA could drive it (never goes back)."""
+        best = route.i
+        for j in range(route.i + 1, min(len(route.pts), route.i + 1 + depth)):
+            seg = _densify(np.array([[x, y], route.pts[j]]), 0.1 * self.res)
+            if float(self.world.static_clearance(seg[:, 0], seg[:, 1]).min()) >= self.dwa.safe_distance:
+                best = j
+        return best
+
+    def _free_heading(self, x: float, y: float, t: float, want: float) -> float:
+        """The heading closest to `want` in which the robot can drive 0.5 m straight without its clearance
+        dropping below min(safe distance, clearance now); `want` itself if there is none."""
+        per = self.world.perceive(x, y, t)
+        cand = wrap(
+            np.concatenate(
+                [[want], want + np.radians(np.arange(5.0, 181.0, 5.0).repeat(2) * np.tile([1, -1], 36))]
+            )
+        )
+        s = np.linspace(0.0, 0.5, 11)
+        px = x + np.cos(cand)[:, None] * s[None, :]
+        py = y + np.sin(cand)[:, None] * s[None, :]
+        clear = self.world.static_clearance(px, py)
+        for p, rad in zip(per.positions, per.radii):
+            clear = np.minimum(clear, np.hypot(px - p[0], py - p[1]) - rad)
+        thr = min(self.dwa.safe_distance, float(clear[0, 0]))
+        ok = (clear >= thr - 1e-9).all(axis=1)
+        return float(cand[int(np.argmax(ok))]) if ok.any() else want
+
     def _mark_pinch(self, route: _Route, x: float, y: float) -> tuple[int, int] | None:
         """Block the narrowest place of the route ahead (within sensor range) if the DWA cannot pass it."""
         pts = _densify(route.ahead(x, y), 0.1 * self.res)
@@ -319,11 +399,7 @@ class _Simulation:
             if math.hypot(goal[0] - x, goal[1] - y) <= sim.goal_tolerance:
                 reason = "goal"
                 break
-            while (
-                route.i < len(route.pts) - 1
-                and math.hypot(route.pts[route.i, 0] - x, route.pts[route.i, 1] - y) <= sim.waypoint_radius
-            ):
-                route.i += 1
+            self._advance(route, x, y)
             if n_steps >= max_steps:
                 reason = "timeout"
                 break
@@ -347,9 +423,16 @@ class _Simulation:
                     velocities=per.velocities,
                     radii=per.radii,
                 )
-                sr = self.planner.step((x, y, th), (v, w), obs, route.target(), start)
+                sr = self.planner.step(
+                    (x, y, th),
+                    (v, w),
+                    obs,
+                    route.target(),
+                    start,
+                    speed_cap=route.speed_cap(x, y, robot, sim) if sim.route_braking else None,
+                )
                 if self.record_steps:
-                    self.step_log.append((t, sr, self.world.local_blocked.copy(), per))
+                    self.step_log.append((t, sr, self.world.local_blocked.copy(), per, route.target()))
                 if sr.best < 0 and (not self.events or self.events[-1]["kind"] != "no_admissible"):
                     self.events.append({"t": round(t, 6), "kind": "no_admissible"})
                 v_cmd, w_cmd = sr.v, sr.w
@@ -369,8 +452,9 @@ class _Simulation:
                         reason = "stuck"
                         break
                     route = new_route
+                    self._advance(route, x, y)
                     tx, ty = route.target()
-                    heading_goal = math.atan2(ty - y, tx - x)
+                    heading_goal = self._free_heading(x, y, t, math.atan2(ty - y, tx - x))
                     mode = "rotate"
             else:  # rotate in place toward the new path
                 err = float(wrap(heading_goal - th))
