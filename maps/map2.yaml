@@ -48,4 +48,4 @@ grid: |  # 30 x 30
 dynamic:  # path in grid units, speed m/s, radius m
   - {path: [[3.0, 11.0], [27.0, 11.0]], speed: 0.3, radius: 0.4, phase: 0.0}
   - {path: [[16.5, 12.0], [16.5, 19.0]], speed: 0.2, radius: 0.3, phase: 0.25}
-  - {path: [[18.0, 26.5], [28.0, 26.5]], speed: 0.15, radius: 0.5, phase: 0.5}
+  - {path: [[14.0, 27.8], [26.5, 27.8]], speed: 0.15, radius: 0.5, phase: 0.5}

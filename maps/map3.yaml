@@ -48,4 +48,4 @@ grid: |  # 30 x 30
   ..............................
 dynamic:  # path in grid units, speed m/s, radius m
   - {path: [[14.5, 2.0], [14.5, 22.0]], speed: 0.25, radius: 0.4, phase: 0.0}
-  - {path: [[2.0, 14.5], [27.5, 14.5]], speed: 0.4, radius: 0.3, phase: 0.5}
+  - {path: [[6.0, 14.5], [27.5, 14.5]], speed: 0.4, radius: 0.3, phase: 0.5}
