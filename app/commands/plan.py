@@ -1,0 +1,85 @@
+"""`trenchnav plan MAP`: run one registered global planner on a map."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+from planners.base import make_planner, planner_info, planner_names
+from planners.params import ParamError, parse_assignments
+
+NAME = "plan"
+HELP = "Plan a global path on a map with one of the registered planners."
+
+
+def parse_xy(text: str, field: str) -> tuple[int, int]:
+    try:
+        xs, ys = text.split(",")
+        x, y = float(xs), float(ys)
+    except ValueError:
+        raise ParamError(field, f"expected X,Y (two integers), got {text!r}") from None
+    if not (math.isfinite(x) and math.isfinite(y)) or x != int(x) or y != int(y):
+        raise ParamError(field, f"expected X,Y (two integers), got {text!r}")
+    return int(x), int(y)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("map", help="map file: our YAML, MovingAI .map, or ROS map_server YAML")
+    p.add_argument(
+        "--planner", default="improved", help=f"one of: {', '.join(planner_names())} (default: improved)"
+    )
+    p.add_argument("--start", help="X,Y start cell (overrides the map's)")
+    p.add_argument("--goal", help="X,Y goal cell (overrides the map's)")
+    p.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        default=[],
+        help="planner parameter (repeatable); see docs/global_planning.md",
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--plot", metavar="FILE.png", help="draw the map, raw and final paths (needs matplotlib)")
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, float):
+        return f"{v:.4f}"
+    return str(v)
+
+
+def run(args: argparse.Namespace) -> int:
+    from planners.io import load_map
+
+    planner_info(args.planner)  # unknown planner -> one-line error
+    overrides = parse_assignments(args.set)
+    gm = load_map(args.map)
+    start = parse_xy(args.start, "--start") if args.start else None
+    goal = parse_xy(args.goal, "--goal") if args.goal else None
+    planner = make_planner(args.planner, overrides)
+    result = planner.plan(gm, start, goal)
+    s = start or gm.start
+    g = goal or gm.goal
+    if args.plot:
+        from app.plotting import plot_plan
+
+        plot_plan(gm, [result], args.plot)
+    if args.json:
+        out = {"planner": args.planner, "map": args.map, "start": list(s), "goal": list(g)}
+        out.update({k: v for k, v in result.to_json().items() if k != "planner"})
+        json.dump(out, sys.stdout)
+        sys.stdout.write("\n")
+        return 0
+    print(f"planner {args.planner} on {args.map} ({gm.width}x{gm.height}, {gm.resolution:g} m/cell)")
+    print(f"start {tuple(s)}  goal {tuple(g)}  found: {'yes' if result.found else 'no'}")
+    for k in ("expanded", "generated", "length", "length_m", "turns", "turn_deg", "min_clearance", "time_ms"):
+        print(f"  {k:<14} {_fmt(result.metrics.get(k))}")
+    if result.found:
+        pts = " ".join(f"({x:.2f},{y:.2f})" for x, y in result.path)
+        print(f"  path           {pts}")
+    for c in result.crossings:
+        print(f"  crossing       cell {c.cell} height {c.height:.3f} m -> {c.strategy}")
+    return 0

@@ -1,0 +1,70 @@
+"""Matplotlib figures for the CLI (an optional extra: `pip install trenchnav[plot]`).
+
+Imported lazily by the commands that draw.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from planners.grid import Cell, GridMap
+
+COLOURS = {"astar": "tab:blue", "dijkstra": "tab:purple", "improved": "tab:orange"}
+
+
+def require_matplotlib():
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        from app.cli import UserError
+
+        raise UserError("--plot needs matplotlib: pip install 'trenchnav[plot]'") from None
+    return plt
+
+
+def draw_map(ax, gm: GridMap) -> None:
+    """Cells in the paper's colours: red known obstacles, grey unknown, white free; steps shaded by height."""
+    rgb = np.ones((gm.height, gm.width, 3))
+    rgb[gm.cells == Cell.OBSTACLE] = (0.85, 0.15, 0.15)
+    rgb[gm.cells == Cell.UNKNOWN] = (0.6, 0.6, 0.6)
+    st = gm.cells == Cell.STEP
+    if st.any():
+        h = np.clip(gm.heights / 0.35, 0, 1)
+        rgb[st] = np.stack([0.4 + 0.4 * h[st], 0.25 + 0.2 * h[st], 0.1 + 0 * h[st]], axis=1)
+    ax.imshow(
+        rgb, origin="lower", extent=(-0.5, gm.width - 0.5, -0.5, gm.height - 0.5), interpolation="nearest"
+    )
+    ax.set_xticks(np.arange(-0.5, gm.width, 1), minor=True)
+    ax.set_yticks(np.arange(-0.5, gm.height, 1), minor=True)
+    ax.grid(which="minor", color="0.8", linewidth=0.4)
+    ax.tick_params(which="minor", length=0)
+    ax.set_xlabel("x (cells)")
+    ax.set_ylabel("y (cells)")
+
+
+def plot_plan(gm: GridMap, results: list[Any], path: str) -> None:
+    """The map with each result's raw path (thin, dotted) and final path (solid), start red, goal green."""
+    plt = require_matplotlib()
+    fig, ax = plt.subplots(figsize=(6, 6 * gm.height / max(gm.width, 1) + 0.5))
+    draw_map(ax, gm)
+    for r in results:
+        c = COLOURS.get(r.planner)
+        if r.found:
+            raw = np.asarray(r.raw_path, float)
+            ax.plot(raw[:, 0], raw[:, 1], ":", color=c, linewidth=1, label=f"{r.planner} raw")
+            p = np.asarray(r.path, float)
+            ax.plot(
+                p[:, 0], p[:, 1], "-", color=c, linewidth=2, label=f"{r.planner} ({r.metrics['length']:.2f})"
+            )
+    ax.plot(*gm.start, "o", color="red", markersize=8)
+    ax.plot(*gm.goal, "o", color="green", markersize=8)
+    ax.legend(loc="upper left", fontsize=8)
+    ax.set_title(gm.name)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

@@ -1,0 +1,307 @@
+"""Global planners against independent oracles, hand-worked cases and invariants."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from planners.base import make_planner, planner_names
+from planners.geometry import los_clear, los_exact, path_clearance, segment_box_dist
+from planners.grid import Cell, GridMap, MapError, random_map
+from planners.metrics import path_length, path_metrics, turn_angles
+from planners.params import ParamError
+from planners.smoothing import key_points, smooth
+
+from .oracles import _seg_ok, any_angle_optimum, dijkstra_oracle
+
+SQ2 = math.sqrt(2)
+
+
+def grid_from_rows(rows: list[str], start=None, goal=None) -> GridMap:
+    """Rows top first, '#' obstacle, '.' free (tests only)."""
+    H = len(rows)
+    cells = np.zeros((H, len(rows[0])), np.uint8)
+    for r, line in enumerate(rows):
+        for x, ch in enumerate(line):
+            if ch == "#":
+                cells[H - 1 - r, x] = Cell.OBSTACLE
+    return GridMap(cells=cells, start=start or (0, 0), goal=goal or (len(rows[0]) - 1, H - 1))
+
+
+@st.composite
+def maps(draw, max_side=14):
+    w = draw(st.integers(3, max_side))
+    h = draw(st.integers(3, max_side))
+    density = draw(st.sampled_from([0.0, 0.1, 0.2, 0.3, 0.4]))
+    seed = draw(st.integers(0, 10_000))
+    rng = np.random.default_rng(seed)
+    cells = (rng.random((h, w)) < density).astype(np.uint8)
+    free = np.argwhere(cells == 0)
+    if len(free) < 2:
+        cells[0, 0] = cells[h - 1, w - 1] = 0
+        free = np.argwhere(cells == 0)
+    i, j = rng.choice(len(free), 2, replace=False)
+    (sy, sx), (gy, gx) = free[i], free[j]
+    return GridMap(cells=cells, start=(int(sx), int(sy)), goal=(int(gx), int(gy)))
+
+
+HYP = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+# ----------------------------------------------------------------------------------- optimality
+@HYP
+@given(maps(), st.sampled_from(["allow", "nocut"]), st.sampled_from(["euclidean", "octile", "chebyshev"]))
+def test_astar_and_dijkstra_costs_equal_oracle(gm, corner, heuristic):
+    expect = dijkstra_oracle(gm.known_obstacles(), gm.start, gm.goal, nocut=corner == "nocut")
+    for name, sets in (
+        ("astar", {"heuristic": heuristic, "corner": corner}),
+        ("dijkstra", {"corner": corner}),
+    ):
+        r = make_planner(name, sets).plan(gm)
+        if math.isinf(expect):
+            assert not r.found
+        else:
+            assert r.found
+            assert r.cost == pytest.approx(expect, abs=1e-9)
+            assert path_length(r.raw_path) == pytest.approx(expect, abs=1e-9)
+
+
+@HYP
+@given(maps())
+def test_no_path_enters_an_obstacle_and_nocut_never_grazes(gm):
+    blocked = gm.known_obstacles()
+    for name, sets in (("astar", {"corner": "allow"}), ("astar", {"corner": "nocut"}), ("improved", {})):
+        r = make_planner(name, sets).plan(gm)
+        if not r.found:
+            continue
+        raw = r.raw_path
+        assert not blocked[raw[:, 1], raw[:, 0]].any()
+        assert tuple(raw[0]) == gm.start and tuple(raw[-1]) == gm.goal
+        steps = np.abs(np.diff(raw, axis=0))
+        if name == "astar":
+            assert steps.max() <= 1  # 8-connected
+        for a, b in zip(r.path[:-1], r.path[1:]):
+            assert _seg_ok(blocked, a, b), (name, a, b)
+        if sets.get("corner") == "nocut" or name == "improved":
+            # never grazes a vertex: every raw move keeps a positive distance from all obstacle squares
+            for a, b in zip(raw[:-1], raw[1:]):
+                assert los_clear(blocked, *map(float, a), *map(float, b), 0.0), (name, a, b)
+
+
+@HYP
+@given(maps())
+def test_smoothing_never_lengthens_and_never_collides(gm):
+    r = make_planner("astar", {"corner": "nocut"}).plan(gm)
+    if not r.found:
+        return
+    blocked = gm.known_obstacles()
+    for kwargs in ({}, {"use_optimal_prune": False, "refine_passes": 0}, {"clearance": 0.2}):
+        sm = smooth(r.raw_path, blocked, **kwargs)
+        assert path_length(sm) <= path_length(r.raw_path) + 1e-9
+        assert tuple(sm[0]) == gm.start and tuple(sm[-1]) == gm.goal
+        for a, b in zip(sm[:-1], sm[1:]):
+            assert _seg_ok(blocked, a, b)
+
+
+def test_movingai_rule_example_and_dijkstra_counts():
+    # A wall with a gap: hand-worked optimum.
+    gm = grid_from_rows(
+        [
+            ".....",
+            "..#..",
+            "..#..",
+            ".....",
+        ],
+        start=(0, 1),
+        goal=(4, 1),
+    )
+    # nocut: around the wall from (0,1): (1,1)->(1,0)?  Optimal: go below: (0,1)->(1,0) diag blocked? no
+    # obstacles at x=2, y=1..2; path (0,1)-(1,0)-(2,0)... hand count: diag(0,1)->(1,0) is free of corners
+    # (cells (1,1),(0,0) free), then (1,0)->(2,0)?? (2,0) free, then (2,0)->(3,1) diag needs (3,0),(2,1):
+    # (2,1) blocked -> not allowed under nocut; so (2,0)->(3,0)->(4,1): total √2+1+1+√2 = 2+2√2.
+    r = make_planner("astar", {"corner": "nocut", "heuristic": "octile"}).plan(gm)
+    assert r.cost == pytest.approx(2 + 2 * SQ2)
+    # allow: (0,1)->(1,0)->(2,0)... (2,0)->(3,1) allowed when the target is free: √2+1+√2+1 = same length,
+    # but also (1,1)->(2,0)? (1,1)->(2,0) is diagonal, target free: cost from (0,1): 1+√2+√2+1
+    r2 = make_planner("astar", {"corner": "allow"}).plan(gm)
+    assert r2.cost == pytest.approx(2 + 2 * SQ2)
+
+
+def test_allow_rule_squeezes_between_diagonal_obstacles_and_nocut_does_not():
+    gm = grid_from_rows(
+        [
+            "#.",
+            ".#",
+        ],
+        start=(0, 0),
+        goal=(1, 1),
+    )
+    assert make_planner("astar", {"corner": "allow"}).plan(gm).cost == pytest.approx(SQ2)
+    assert not make_planner("astar", {"corner": "nocut"}).plan(gm).found
+    assert not make_planner("improved").plan(gm).found
+
+
+def test_determinism_and_tie_breaking():
+    gm = random_map(30, 30, 0.25, seed=7)
+    a = make_planner("astar").plan(gm)
+    b = make_planner("astar").plan(gm)
+    assert np.array_equal(a.raw_path, b.raw_path) and a.metrics["expanded"] == b.metrics["expanded"]
+    c = make_planner("improved").plan(gm)
+    d = make_planner("improved").plan(gm)
+    assert np.array_equal(c.path, d.path)
+
+
+def test_expanded_counts_on_open_grid_hand_worked():
+    # Empty 5x1 corridor: Dijkstra expands every cell up to the goal, A* expands exactly the path.
+    gm = GridMap(cells=np.zeros((1, 5), np.uint8), start=(0, 0), goal=(4, 0))
+    r = make_planner("astar").plan(gm)
+    assert r.metrics["expanded"] == 5 and r.metrics["generated"] == 5
+    assert r.metrics["length"] == 4 and r.metrics["turns"] == 0 and r.metrics["turn_deg"] == 0
+    d = make_planner("dijkstra").plan(gm)
+    assert d.metrics["expanded"] == 5
+
+
+def test_no_path_is_found_false_and_bad_endpoints_are_errors():
+    gm = grid_from_rows(["..#..", "..#..", "..#.."], start=(0, 0), goal=(4, 0))
+    for name in planner_names():
+        r = make_planner(name).plan(gm)
+        assert not r.found and r.metrics["length"] is None
+    with pytest.raises(MapError, match="start"):
+        make_planner("astar").plan(gm, start=(2, 0))
+    with pytest.raises(MapError, match="goal"):
+        make_planner("improved").plan(gm, goal=(9, 0))
+
+
+def test_bad_parameters_name_the_key():
+    with pytest.raises(ParamError, match="^heuristic"):
+        make_planner("astar", {"heuristic": "cosine"})
+    with pytest.raises(ParamError, match="^p_floor"):
+        make_planner("improved", {"p_floor": "nan"})
+    with pytest.raises(ParamError, match="^repulsion_gain"):
+        make_planner("improved", {"repulsion_gain": "-1"})
+    with pytest.raises(ParamError, match="^bogus"):
+        make_planner("improved", {"bogus": "1"})
+    with pytest.raises(ParamError, match="^planner"):
+        make_planner("theta-star")
+
+
+# ----------------------------------------------------------------------------------- metrics
+def test_metrics_hand_worked_l_shape():
+    # (0,0) -> (3,0) -> (3,4): length 7, one 90° turn
+    p = np.array([[0, 0], [1, 0], [2, 0], [3, 0], [3, 1], [3, 2], [3, 3], [3, 4]], float)
+    m = path_metrics(p, np.zeros((5, 5), bool), 0.5)
+    assert m["length"] == 7 and m["length_m"] == 3.5
+    assert m["turns"] == 1 and m["turn_deg"] == pytest.approx(90)
+    assert m["min_clearance"] is None
+    np.testing.assert_allclose(key_points(p), [[0, 0], [3, 0], [3, 4]])
+
+
+def test_metrics_turns_and_clearance_hand_worked():
+    # zig-zag: headings 0°, 45°, 0°, -90° -> 3 turns, 45+45+90 = 180°
+    p = np.array([[0, 0], [1, 0], [2, 1], [3, 1], [3, 0]], float)
+    assert list(np.degrees(turn_angles(p)).round(9)) == [45, 45, 90]
+    blocked = np.zeros((6, 6), bool)
+    blocked[3, 1] = True  # square [0.5,1.5]x[2.5,3.5]
+    # segment y=1 from x=0..3: distance to the square's bottom edge = 2.5 - 1 = 1.5
+    assert path_clearance(blocked, np.array([[0, 1], [3, 1]], float)) == pytest.approx(1.5)
+    # point (3, 4): nearest point of the square is its corner (1.5, 3.5): sqrt(1.5² + 0.5²)
+    assert path_clearance(blocked, np.array([[3, 4], [3, 4]], float)) == pytest.approx(math.hypot(1.5, 0.5))
+    assert segment_box_dist(0, 0, 4, 0, 2, 0) == 0.0
+
+
+def test_reversal_counts_as_180_degrees():
+    p = np.array([[0, 0], [2, 0], [1, 0]], float)
+    assert np.degrees(turn_angles(p)).tolist() == [pytest.approx(180)]
+
+
+# ----------------------------------------------------------------------------------- line of sight
+def test_los_rules_hand_worked():
+    b = np.zeros((4, 4), bool)
+    b[1, 1] = True  # square [0.5,1.5]^2
+    assert not los_exact(b, 0, 0, 2, 2)  # through the interior
+    assert not los_exact(b, 0, 2, 2, 0)
+    assert los_exact(b, 0, 0.5, 3, 0.5)  # along the bottom edge: touching allowed by the exact rule
+    assert not los_clear(b, 0, 0.5, 3, 0.5, 0.0)  # ...but not by the no-touch rule
+    assert los_clear(b, 0, 0.4, 3, 0.4, 0.0)
+    assert not los_clear(b, 0, 0.4, 3, 0.4, 0.2)
+    # squeezing between two diagonally touching obstacles is forbidden
+    d = np.zeros((3, 3), bool)
+    d[0, 1] = d[1, 0] = True  # cells (1,0) and (0,1) touch at corner (0.5, 0.5)
+    assert not los_exact(d, 0, 0, 1, 1)
+    assert not los_exact(d, 0, 0, 2, 2)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.integers(0, 10_000),
+    st.floats(-0.4, 5.4),
+    st.floats(-0.4, 5.4),
+    st.floats(-0.4, 5.4),
+    st.floats(-0.4, 5.4),
+)
+def test_los_exact_matches_sampling_oracle(seed, x0, y0, x1, y1):
+    rng = np.random.default_rng(seed)
+    b = rng.random((6, 6)) < 0.25
+    # the oracle samples; skip grazing-degenerate cases where sampling cannot decide (distance ~ 0)
+    from planners.geometry import segment_clearance
+
+    d = segment_clearance(b, x0, y0, x1, y1, 1.0)
+    ours = bool(los_exact(b, x0, y0, x1, y1))
+    if d > 1e-3:
+        assert ours
+    if not _seg_ok(b, (x0, y0), (x1, y1)) and d == 0.0:
+        # sampled oracle found an interior point or pinch: ours must agree
+        assert not ours
+
+
+# ----------------------------------------------------------------------------------- improved A*
+def test_improved_within_2pct_mean_5pct_worst_of_any_angle_optimum():
+    ratios = []
+    for seed in range(25):
+        gm = random_map(16, 16, 0.2, seed=seed)
+        r = make_planner("improved").plan(gm)
+        opt = any_angle_optimum(gm.known_obstacles(), gm.start, gm.goal)
+        if math.isinf(opt):
+            assert not r.found
+            continue
+        assert r.found
+        assert r.metrics["length"] >= opt - 1e-6  # nothing beats the exact optimum
+        ratios.append(r.metrics["length"] / opt)
+    assert len(ratios) >= 15
+    assert np.mean(ratios) <= 1.02, np.mean(ratios)
+    assert max(ratios) <= 1.05, max(ratios)
+
+
+def test_improved_ablation_switches_change_behaviour():
+    gm = random_map(40, 40, 0.15, seed=3)
+    full = make_planner("improved").plan(gm)
+    plain = make_planner(
+        "improved", {"adaptive": "false", "weighting": "false", "repulsion": "false", "smoothing": "false"}
+    ).plan(gm)
+    nocut = make_planner("astar", {"corner": "nocut"}).plan(gm)
+    # with every mechanism off, the improved planner is A* with the nocut rule (same cost as the oracle)
+    assert plain.cost == pytest.approx(nocut.cost)
+    assert full.metrics["expanded"] < plain.metrics["expanded"]
+    assert full.metrics["length"] < plain.metrics["length"]
+    no_smooth = make_planner("improved", {"smoothing": "false"}).plan(gm)
+    assert np.array_equal(no_smooth.path, no_smooth.raw_path)
+    assert len(full.path) < len(full.raw_path)
+
+
+def test_clearance_option_is_respected():
+    gm = random_map(30, 30, 0.15, seed=11)
+    r = make_planner("improved", {"clearance": 0.3, "refine_passes": 0}).plan(gm)
+    assert r.found
+    blocked = gm.known_obstacles()
+    raw_edges = {(tuple(a), tuple(b)) for a, b in zip(r.raw_path[:-1].tolist(), r.raw_path[1:].tolist())}
+    shortcuts = 0
+    for a, b in zip(r.path[:-1], r.path[1:]):
+        if (tuple(a.tolist()), tuple(b.tolist())) in raw_edges:
+            continue  # a search move kept as it was: smoothing could not replace it
+        shortcuts += 1
+        assert path_clearance(blocked, np.array([a, b])) >= 0.3 - 1e-9
+    assert shortcuts >= 1
