@@ -145,7 +145,7 @@ def any_angle_optimum(blocked: np.ndarray, start, goal) -> float:
                 xl, yl = int(round(cx - 0.5)), int(round(cy - 0.5))
                 if blk(xl, yl) + blk(xl + 1, yl) + blk(xl, yl + 1) + blk(xl + 1, yl + 1) == 1:
                     corners.add((cx, cy))
-    nodes = [tuple(map(float, start)), tuple(map(float, goal))] + sorted(corners)
+    nodes = [tuple(map(float, start)), tuple(map(float, goal)), *sorted(corners)]
     n = len(nodes)
     dist = [math.inf] * n
     dist[0] = 0.0

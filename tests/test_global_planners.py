@@ -177,15 +177,15 @@ def test_no_path_is_found_false_and_bad_endpoints_are_errors():
 
 
 def test_bad_parameters_name_the_key():
-    with pytest.raises(ParamError, match="^heuristic"):
+    with pytest.raises(ParamError, match=r"^heuristic"):
         make_planner("astar", {"heuristic": "cosine"})
-    with pytest.raises(ParamError, match="^p_floor"):
+    with pytest.raises(ParamError, match=r"^p_floor"):
         make_planner("improved", {"p_floor": "nan"})
-    with pytest.raises(ParamError, match="^repulsion_gain"):
+    with pytest.raises(ParamError, match=r"^repulsion_gain"):
         make_planner("improved", {"repulsion_gain": "-1"})
-    with pytest.raises(ParamError, match="^bogus"):
+    with pytest.raises(ParamError, match=r"^bogus"):
         make_planner("improved", {"bogus": "1"})
-    with pytest.raises(ParamError, match="^planner"):
+    with pytest.raises(ParamError, match=r"^planner"):
         make_planner("theta-star")
 
 
