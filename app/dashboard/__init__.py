@@ -1,0 +1,1 @@
+"""The TrenchNav browser dashboard (viser): `AppState` holds the state, `server.Dashboard` the views."""

@@ -123,5 +123,6 @@ def look_down_camera(
     so that "up" on the screen is +y)."""
     cx, cy = (width - 1) * resolution / 2, (height - 1) * resolution / 2
     span = max(width, height) * resolution
-    dist = 0.62 * span / math.tan(fov_rad / 2)
+    dist = 0.64 * span / math.tan(fov_rad / 2)
+    cx += 0.2 * span  # the control panel covers the right of the window: show the map left of it
     return np.array([cx, cy - 0.02 * dist, dist]), np.array([cx, cy, 0.0])

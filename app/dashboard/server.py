@@ -1,0 +1,806 @@
+"""The viser dashboard: panels and views over one shared `AppState`.
+
+Layout: a tab group in the control panel (Map, Planning, Parameters, Playback, Crossing) and one 3-D scene
+in metres with the map on the ground plane z = 0. Every GUI callback makes exactly one call on `AppState`
+and shows its `Outcome` message as a notification to the client that acted; views redraw from the state
+when it tells them something changed. GUI widgets and the scene are server-wide, so every browser tab sees
+the same map, results and widget values.
+
+The map is drawn as ONE batched mesh (one quad instance per cell, coloured per kind), so a 256x256 map is a
+single scene node whose colours are updated in place on an edit.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import sys
+import threading
+import time
+import traceback
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import viser
+
+from planners.grid import GridMap
+from planners.params import specs
+
+from . import geometry as geo
+from .planning import (
+    PLANNER_TITLES,
+    LatestWorker,
+    PlanOutcome,
+    PlanRequest,
+    metrics_rows,
+    run_planners,
+    status_lines,
+    table_html,
+)
+from .state import TOOL_LABELS, AppState, Outcome, Tool, bundled_maps, is_bundled
+
+#: Colours of the planners' paths (RGB); the raw path is drawn in a lighter shade of the same colour.
+PATH_COLOURS: dict[str, tuple[int, int, int]] = {
+    "astar": (30, 90, 230),
+    "improved": (230, 110, 0),
+    "dijkstra": (140, 0, 180),
+}
+EXTRA_COLOURS = [(0, 150, 150), (150, 80, 40), (90, 90, 90), (200, 0, 120)]
+BASE, IMPROVED = "astar", "improved"
+AMBIENT_INTENSITY = 2.4
+
+
+def _lighter(c: tuple[int, int, int], f: float = 0.55) -> tuple[int, int, int]:
+    return tuple(int(v + (255 - v) * f) for v in c)  # type: ignore[return-value]
+
+
+def _num_text(v: Any) -> str:
+    if isinstance(v, bool):
+        return str(v)
+    if isinstance(v, float):
+        return f"{v:.10g}"
+    return str(v)
+
+
+def notify(client: viser.ClientHandle | None, out: Outcome, title: str = "") -> None:
+    """Show an outcome's message to the client that acted (errors in red)."""
+    if client is None or not out.message:
+        return
+    client.add_notification(
+        title or ("Done" if out.ok else "Not applied"),
+        out.message,
+        color=None if out.ok else "red",
+        auto_close_seconds=4.0 if out.ok else 8.0,
+    )
+
+
+def _guard(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """Callbacks never raise into viser: a bug is logged and shown as a one-line notification."""
+
+    def wrapped(event: Any) -> None:
+        try:
+            fn(event)
+        except Exception as e:
+            traceback.print_exc(file=sys.stderr)
+            client = getattr(event, "client", None)
+            if client is not None:
+                client.add_notification("Internal error", f"{type(e).__name__}: {e}", color="red")
+
+    return wrapped
+
+
+class Dashboard:
+    """Builds the GUI and the scene on `server` for `state`, and keeps them in sync with it."""
+
+    def __init__(self, state: AppState, server: viser.ViserServer):
+        self.state = state
+        self.server = server
+        self._view_lock = threading.RLock()
+        self._grid_handle: Any = None
+        self._grid_shape: tuple[int, int, float] | None = None
+        self._labels: list[Any] = []
+        self.outcome: PlanOutcome | None = None
+        self.outcome_version = -1
+        self.drawn_version = -1  # the state version whose paths are on screen
+        self._edit_times: dict[int, float] = {}
+        self.redraw_latencies_ms: list[float] = []
+        self._drawn_listeners: list[Callable[[int], None]] = []
+        self._extra: list[str] = []
+        self._state_listeners: list[Callable[[str], None]] = []
+        self._path_nodes: dict[str, list[Any]] = {}
+        self._edit_t0: float | None = None
+        self._param_widgets: dict[tuple[str, str], Any] = {}
+        try:
+            from planners.base import planner_names
+
+            self.planner_names = planner_names()
+            self.planner_error = ""
+        except Exception as e:  # the planners are another module's work; say so in the panel
+            self.planner_names = []
+            self.planner_error = f"planners unavailable: {type(e).__name__}: {e}"
+        self.worker: LatestWorker[PlanRequest, PlanOutcome] = LatestWorker(
+            run_planners, self._deliver, debounce_s=state.config.debounce_ms / 1000.0, name="plan-worker"
+        )
+        self._build_gui()
+        self._redraw_map()
+        self._redraw_paths()
+        state.subscribe(self._on_state_change)
+        self._request_plan()
+
+    # ------------------------------------------------------------------------------------- GUI
+    def _build_gui(self) -> None:
+        gui = self.server.gui
+        gui.configure_theme(control_width="large", dark_mode=False, show_share_button=False)
+        scene = self.server.scene
+        scene.set_up_direction("+z")
+        # Flat, even light so that the map's colours read as in the paper's figures.
+        scene.configure_environment_map(None)
+        scene.configure_default_lights(enabled=False)
+        scene.add_light_ambient("/lights/ambient", intensity=AMBIENT_INTENSITY)
+        scene.add_light_directional(
+            "/lights/sun", intensity=0.6, wxyz=(0.92, 0.2, 0.3, 0.0), cast_shadow=False
+        )
+        self.tabs = gui.add_tab_group()
+        with self.tabs.add_tab("Map", icon=viser.Icon.MAP):
+            self._build_map_panel()
+        with self.tabs.add_tab("Planning", icon=viser.Icon.ROUTE):
+            self._build_planning_panel()
+        with self.tabs.add_tab("Parameters", icon=viser.Icon.ADJUSTMENTS):
+            self._build_params_panel()
+        self._build_extra_tabs()
+
+    def _build_extra_tabs(self) -> None:
+        """Playback and crossing tabs (in their own modules, built when their planners exist)."""
+        from . import crossing_view, playback_view
+
+        with self.tabs.add_tab("Playback", icon=viser.Icon.PLAYER_PLAY):
+            self.playback = playback_view.PlaybackPanel(self)
+        with self.tabs.add_tab("Crossing", icon=viser.Icon.STAIRS_UP):
+            self.crossing = crossing_view.CrossingPanel(self)
+
+    def _build_map_panel(self) -> None:
+        gui, st = self.server.gui, self.state
+        self.info_md = gui.add_markdown("")
+        self.draft_md = gui.add_markdown("", visible=False)
+        self.draft_buttons = gui.add_button_group("Draft", ("Restore draft", "Discard draft"), visible=False)
+
+        @self.draft_buttons.on_click
+        @_guard
+        def _(ev: viser.GuiEvent) -> None:
+            if self.draft_buttons.value == "Restore draft":
+                out = st.restore_draft()
+                notify(ev.client, out if not out.ok else Outcome(True, "draft restored"))
+            else:
+                st.discard_draft()
+            self._refresh_draft_offer()
+
+        self.tool = gui.add_dropdown(
+            "Tool",
+            tuple(TOOL_LABELS.values()),
+            initial_value=TOOL_LABELS[Tool.OBSTACLE],
+            hint="What a click (or a click-and-drag) on the map does.",
+        )
+        self.step_height = gui.add_number(
+            "Step height (m)",
+            st.config.default_step_height_m,
+            min=0.001,
+            max=1.0,
+            step=0.01,
+            hint="Height of cells drawn with the step tool, metres.",
+        )
+        hist = gui.add_button_group("History", ("Undo", "Redo"))
+
+        @hist.on_click
+        @_guard
+        def _(ev: viser.GuiEvent) -> None:
+            out = st.undo() if hist.value == "Undo" else st.redo()
+            if not out.ok:
+                notify(ev.client, out)
+
+        self.new_dyn = gui.add_button(
+            "New dynamic obstacle", hint="The next waypoint clicks start a new one."
+        )
+
+        @self.new_dyn.on_click
+        @_guard
+        def _(ev: viser.GuiEvent) -> None:
+            st.new_dynamic_obstacle()
+            notify(ev.client, Outcome(True, "waypoint clicks now start a new dynamic obstacle"))
+
+        names = list(bundled_maps())
+        initial = st.gm.name if st.gm.name in names else (names[0] if names else "")
+        self.map_dd = gui.add_dropdown(
+            "Bundled map", tuple(names) or ("(none)",), initial_value=initial or "(none)"
+        )
+        load = gui.add_button("Load bundled map")
+
+        @load.on_click
+        @_guard
+        def _(ev: viser.GuiEvent) -> None:
+            notify(ev.client, st.load_bundled(self.map_dd.value))
+
+        with gui.add_folder("Random map", expand_by_default=False):
+            self.rand_density = gui.add_number("Density", 0.25, min=0.0, max=0.9, step=0.05)
+            self.rand_seed = gui.add_number("Seed", 1, min=0, max=2**31 - 1, step=1)
+            self.rand_w = gui.add_number("Width (cells)", st.gm.width, min=2, max=1024, step=1)
+            self.rand_h = gui.add_number("Height (cells)", st.gm.height, min=2, max=1024, step=1)
+            gen = gui.add_button("Generate")
+
+            @gen.on_click
+            @_guard
+            def _(ev: viser.GuiEvent) -> None:
+                notify(
+                    ev.client,
+                    st.randomize(
+                        self.rand_density.value,
+                        self.rand_seed.value,
+                        int(self.rand_w.value),
+                        int(self.rand_h.value),
+                    ),
+                )
+
+        clear = gui.add_button("Clear map", color="red", hint="Free every cell (undo brings it back).")
+
+        @clear.on_click
+        @_guard
+        def _(ev: viser.GuiEvent) -> None:
+            notify(ev.client, st.clear())
+
+        with gui.add_folder("Files", expand_by_default=True):
+            up = gui.add_upload_button(
+                "Upload map",
+                icon=viser.Icon.UPLOAD,
+                hint=f"YAML, MovingAI .map or ROS map.yaml; up to {st.config.upload_limit_kb} KiB",
+            )
+
+            @up.on_upload
+            @_guard
+            def _(ev: viser.GuiEvent) -> None:
+                f = up.value
+                out = st.upload(f.name, f.content)
+                notify(
+                    ev.client,
+                    out if not out.ok else Outcome(True, f"loaded {f.name}"),
+                    title="Upload failed" if not out.ok else "",
+                )
+
+            self.save_path = gui.add_text("Save as", str(self._default_save_path()))
+            save = gui.add_button("Save YAML", icon=viser.Icon.DEVICE_FLOPPY)
+
+            @save.on_click
+            @_guard
+            def _(ev: viser.GuiEvent) -> None:
+                out = st.save(Path(self.save_path.value).expanduser())
+                if out.needs_confirm and ev.client is not None:
+                    self._confirm_overwrite(ev.client, Path(self.save_path.value).expanduser())
+                else:
+                    notify(ev.client, out)
+
+            dl = gui.add_button("Download YAML", icon=viser.Icon.DOWNLOAD)
+
+            @dl.on_click
+            @_guard
+            def _(ev: viser.GuiEvent) -> None:
+                if ev.client is not None:
+                    ev.client.send_file_download(
+                        f"{st.gm.name or 'map'}.yaml", st.export_yaml().encode(), save_immediately=True
+                    )
+
+    def _default_save_path(self) -> Path:
+        src = self.state.source_path
+        if src is not None and not is_bundled(src):
+            return src
+        return Path.cwd() / f"{self.state.gm.name or 'map'}.yaml"
+
+    def _confirm_overwrite(self, client: viser.ClientHandle, path: Path) -> None:
+        with client.gui.add_modal("Overwrite a bundled map?") as modal:
+            client.gui.add_markdown(f"`{path.name}` is one of the bundled maps. Overwrite it?")
+            yes = client.gui.add_button("Overwrite", color="red")
+            no = client.gui.add_button("Cancel")
+
+            @yes.on_click
+            @_guard
+            def _(ev: viser.GuiEvent) -> None:
+                notify(client, self.state.save(path, confirm=True))
+                modal.close()
+
+            @no.on_click
+            def _(_: viser.GuiEvent) -> None:
+                modal.close()
+
+    def _build_planning_panel(self) -> None:
+        gui = self.server.gui
+        self.show_smooth = gui.add_checkbox("Show final paths", True)
+        self.show_raw = gui.add_checkbox("Show raw paths", True)
+        self.show_expanded = gui.add_checkbox("Show expanded nodes (heatmap)", False)
+        for h in (self.show_smooth, self.show_raw, self.show_expanded):
+            h.on_update(lambda _: self._redraw_paths())
+        self.legend_md = gui.add_markdown(self._legend())
+        self.status_md = gui.add_markdown("planning…")
+        self.table = gui.add_html("<p>planning…</p>")
+        others = [n for n in self.planner_names if n not in (BASE, IMPROVED)]
+        self._extra_boxes: dict[str, Any] = {}
+        if others:
+            with gui.add_folder("Compare also"):
+                for n in others:
+                    box = gui.add_checkbox(
+                        PLANNER_TITLES.get(n, n), False, hint=f"Add {n} as a table column."
+                    )
+                    self._extra_boxes[n] = box
+
+                    def cb(_: Any, n: str = n, box: Any = box) -> None:
+                        if box.value and n not in self._extra:
+                            self._extra.append(n)
+                        elif not box.value and n in self._extra:
+                            self._extra.remove(n)
+                        self.legend_md.content = self._legend()
+                        self._request_plan()
+
+                    box.on_update(cb)
+
+    def _legend(self) -> str:
+        items = [(PLANNER_TITLES.get(n, n), self._colour(n)) for n in (BASE, IMPROVED, *self._extra)]
+        return (
+            " · ".join(f"<span style='color:rgb{c}'>■</span> {t}" for t, c in items)
+            + " (solid: final path, light: raw path)"
+        )
+
+    def _colour(self, name: str) -> tuple[int, int, int]:
+        if name in PATH_COLOURS:
+            return PATH_COLOURS[name]
+        i = self.planner_names.index(name) if name in self.planner_names else 0
+        return EXTRA_COLOURS[i % len(EXTRA_COLOURS)]
+
+    def _build_params_panel(self) -> None:
+        gui, st = self.server.gui, self.state
+        gui.add_markdown(
+            "Ranges, units and sources come from the configuration dataclasses "
+            "(`planners.params`). Changing a value re-plans."
+        )
+        btns = gui.add_button_group("Parameters", ("Reset to paper defaults", "Export YAML"))
+
+        @btns.on_click
+        @_guard
+        def _(ev: viser.GuiEvent) -> None:
+            if btns.value == "Reset to paper defaults":
+                st.reset_params()
+                notify(ev.client, Outcome(True, "parameters reset to the paper's defaults"))
+            elif ev.client is not None:
+                ev.client.send_file_download(
+                    "trenchnav-params.yaml", st.export_params().encode(), save_immediately=True
+                )
+
+        imp = gui.add_upload_button("Import params YAML", icon=viser.Icon.UPLOAD)
+
+        @imp.on_upload
+        @_guard
+        def _(ev: viser.GuiEvent) -> None:
+            f = imp.value
+            if len(f.content) > 1024 * 1024:
+                notify(ev.client, Outcome(False, f"{f.name}: larger than 1 MiB; not a parameter file"))
+                return
+            notify(ev.client, st.import_params(f.content) if f.content else Outcome(False, "empty file"))
+
+        for group in st.param_groups:
+            with gui.add_folder(self._group_title(group), expand_by_default=group == IMPROVED):
+                self._build_group_widgets(group)
+
+    @staticmethod
+    def _group_title(group: str) -> str:
+        return {"astar": "Traditional A*", "improved": "Improved A*", "dwa": "DWA (both variants)"}.get(
+            group, group
+        )
+
+    def _build_group_widgets(self, group: str) -> None:
+        gui, st = self.server.gui, self.state
+        cls = st.param_groups[group]
+        cfg = st.config_for(group)
+        ordered = sorted(specs(cls), key=lambda s: s.type is not bool)  # mechanism toggles first
+        for s in ordered:
+            unit = f" ({s.unit})" if s.unit else ""
+            rng = ""
+            if s.lo is not None or s.hi is not None:
+                rng = f" Range {s.lo if s.lo is not None else '-∞'} … {s.hi if s.hi is not None else '∞'}{unit}."
+            hint = f"{s.help}{rng} Default {s.default}. Source: {s.source}".strip()
+            value = getattr(cfg, s.name)
+            label = f"{s.name}{unit}"
+            if s.type is bool:
+                h = gui.add_checkbox(label, bool(value), hint=hint)
+            elif s.choices:
+                h = gui.add_dropdown(
+                    label, tuple(str(c) for c in s.choices), initial_value=str(value), hint=hint
+                )
+            elif s.type in (int, float):
+                # A typed number field (not viser's numeric input, which silently drops text such as "NaN"):
+                # the server parses it with the spec, so bad input is reported instead of ignored.
+                h = gui.add_text(label, _num_text(value), hint=hint)
+            else:
+                h = gui.add_text(label, str(value), hint=hint)
+            self._param_widgets[(group, s.name)] = h
+
+            def cb(ev: viser.GuiEvent, group: str = group, name: str = s.name, h: Any = h) -> None:
+                if ev.client is None:  # a programmatic update (sync from state): nothing to apply
+                    return
+                out = st.set_param(group, name, h.value)
+                if not out.ok:
+                    notify(ev.client, out, title="Parameter not applied")
+                    self._sync_param_widgets()
+
+            h.on_update(_guard(cb))
+
+    def _sync_param_widgets(self) -> None:
+        for (group, name), h in self._param_widgets.items():
+            v = getattr(self.state.config_for(group), name)
+            want = _num_text(v) if isinstance(h.value, str) and not isinstance(v, str) else v
+            with contextlib.suppress(Exception):
+                if h.value != want:
+                    h.value = want
+
+    # ------------------------------------------------------------------------------------- scene: map
+    def _redraw_map(self) -> None:
+        with self._view_lock:
+            _, gm = self.state.snapshot()
+            scene = self.server.scene
+            shape = (gm.width, gm.height, gm.resolution)
+            colours = geo.cell_colours(gm)
+            if self._grid_shape != shape:
+                self._build_grid(gm, colours)
+            else:
+                self._grid_handle.batched_colors = colours
+            r = gm.resolution
+            scene.add_icosphere(
+                "/map/start",
+                radius=0.35 * r,
+                color=geo.COLOURS["start"],
+                position=geo.cell_centre(gm.start, r, 0.2 * r),
+            )
+            scene.add_icosphere(
+                "/map/goal",
+                radius=0.35 * r,
+                color=geo.COLOURS["goal"],
+                position=geo.cell_centre(gm.goal, r, 0.2 * r),
+            )
+            self._draw_dynamic(gm)
+            self.info_md.content = (
+                f"**{gm.name}**: {gm.width}×{gm.height} cells, {gm.resolution:g} m/cell; "
+                f"start {gm.start}, goal {gm.goal}; {len(gm.dynamic)} dynamic obstacle(s)."
+            )
+            self._refresh_draft_offer()
+
+    def _build_grid(self, gm: GridMap, colours: np.ndarray) -> None:
+        scene = self.server.scene
+        r = gm.resolution
+        v, f = geo.quad_mesh()
+        n = gm.width * gm.height
+        wxyz = np.zeros((n, 4), dtype=np.float32)
+        wxyz[:, 0] = 1.0
+        # Slightly smaller quads leave thin grid lines between the cells.
+        self._grid_handle = scene.add_batched_meshes_simple(
+            "/map/grid",
+            vertices=v * 0.94 * r,
+            faces=f,
+            batched_wxyzs=wxyz,
+            batched_positions=geo.instance_positions(gm.width, gm.height, r),
+            batched_colors=colours,
+            lod="off",
+            side="double",
+            cast_shadow=False,
+            receive_shadow=False,
+            material="standard",
+            flat_shading=True,
+        )
+        scene.add_box(
+            "/map/base",
+            color=(60, 60, 60),
+            dimensions=(gm.width * r, gm.height * r, 0.01 * r),
+            position=((gm.width - 1) * r / 2, (gm.height - 1) * r / 2, -0.01 * r),
+            cast_shadow=False,
+            receive_shadow=False,
+        )
+        self._grid_shape = (gm.width, gm.height, r)
+        self._grid_handle.on_click(_guard(self._on_grid_click))
+        self._grid_handle.on_drag("left")(_guard(self._on_grid_drag))
+        for lab in self._labels:
+            lab.remove()
+        self._labels = []
+        for x in geo.axis_ticks(gm.width):
+            self._labels.append(
+                scene.add_label(
+                    f"/map/axes/x{x}", str(x), position=(x * r, -1.0 * r, 0.0), anchor="center-center"
+                )
+            )
+        for y in geo.axis_ticks(gm.height):
+            self._labels.append(
+                scene.add_label(
+                    f"/map/axes/y{y}", str(y), position=(-1.0 * r, y * r, 0.0), anchor="center-center"
+                )
+            )
+        self._labels.append(
+            scene.add_label(
+                "/map/axes/name",
+                "x (cells) →",
+                position=((gm.width / 2) * r, -2.0 * r, 0.0),
+                anchor="center-center",
+            )
+        )
+        fov = 50.0 * np.pi / 180.0
+        pos, look = geo.look_down_camera(gm.width, gm.height, r, fov)
+        self.server.initial_camera.position = pos
+        self.server.initial_camera.look_at = look
+        self.server.initial_camera.up = (0.0, 0.0, 1.0)
+        self.server.initial_camera.fov = fov
+        for client in self.server.get_clients().values():
+            with contextlib.suppress(Exception):
+                client.camera.position = pos
+                client.camera.look_at = look
+
+    def _draw_dynamic(self, gm: GridMap) -> None:
+        scene = self.server.scene
+        r = gm.resolution
+        segs = [geo.polyline_segments(np.array(d.path), r, 0.03 * r) for d in gm.dynamic]
+        if segs and sum(len(s) for s in segs):
+            scene.add_line_segments(
+                "/map/dynamic_paths", np.concatenate(segs), colors=geo.COLOURS["dynamic"], thickness=0.12 * r
+            )
+        else:
+            scene.add_line_segments(
+                "/map/dynamic_paths", np.zeros((1, 2, 3), np.float32), colors=(0, 0, 0), visible=False
+            )
+        pts = np.array(
+            [[p[0] * r, p[1] * r, 0.05 * r] for d in gm.dynamic for p in d.path[:1]], dtype=np.float32
+        ).reshape(-1, 3)
+        scene.add_point_cloud(
+            "/map/dynamic_obstacles",
+            pts if len(pts) else np.zeros((1, 3), np.float32),
+            colors=geo.COLOURS["dynamic"],
+            point_size=0.8 * r,
+            point_shape="circle",
+            visible=bool(len(pts)),
+        )
+
+    def _refresh_draft_offer(self) -> None:
+        age = self.state.draft_age_s()
+        pending = self.state.draft_pending is not None
+        if pending:
+            self.draft_md.content = (
+                f"**A draft from {age / 60:.0f} min ago is available** (autosaved edits from "
+                "an earlier session). Restore it?"
+            )
+        self.draft_md.visible = pending
+        self.draft_buttons.visible = pending
+
+    # ------------------------------------------------------------------------------------- clicks
+    def _cell_from_event(self, origin: Any, direction: Any, instance: int | None) -> tuple[int, int] | None:
+        w, h, r = self._grid_shape or (0, 0, 1.0)
+        cell = (
+            geo.ray_to_cell(origin, direction, w, h, r)
+            if origin is not None and direction is not None
+            else None
+        )
+        if cell is None and instance is not None and 0 <= instance < w * h:
+            cell = geo.instance_to_cell(instance, w)
+        return cell
+
+    def current_tool(self) -> Tool:
+        label = self.tool.value
+        return next(t for t, lab in TOOL_LABELS.items() if lab == label)
+
+    def apply_click(self, client: viser.ClientHandle | None, cell: tuple[int, int] | None) -> Outcome:
+        out = self.state.apply_tool(self.current_tool(), cell, step_height=float(self.step_height.value))
+        if not out.ok or (out.message and not out.changed):
+            notify(client, out)
+        return out
+
+    def _on_grid_click(self, ev: Any) -> None:
+        cell = self._cell_from_event(ev.ray_origin, ev.ray_direction, ev.instance_index)
+        self._mark_edit()
+        self.apply_click(ev.client, cell)
+
+    def _on_grid_drag(self, ev: Any) -> None:
+        if ev.phase == "start":
+            self.state.begin_stroke()
+            cell = self._cell_from_event(
+                self._camera_pos(ev.client),
+                np.subtract(ev.start_position, self._camera_pos(ev.client)),
+                ev.instance_index,
+            )
+            self._mark_edit()
+            self.apply_click(ev.client, cell)
+        elif ev.phase == "update":
+            cam = self._camera_pos(ev.client)
+            cell = self._cell_from_event(cam, np.subtract(ev.end_position, cam), None)
+            if cell is not None:
+                self._mark_edit()
+                out = self.state.apply_tool(
+                    self.current_tool(), cell, step_height=float(self.step_height.value)
+                )
+                if not out.ok and "move it first" not in out.message:
+                    notify(ev.client, out)
+        else:
+            self.state.end_stroke()
+
+    @staticmethod
+    def _camera_pos(client: viser.ClientHandle) -> np.ndarray:
+        return np.asarray(client.camera.position, dtype=np.float64)
+
+    # ------------------------------------------------------------------------------------- planning
+    def _mark_edit(self) -> None:
+        self._edit_t0 = time.perf_counter()
+
+    def _on_state_change(self, reason: str) -> None:
+        t0 = self._edit_t0 or time.perf_counter()
+        self._edit_t0 = None
+        self._edit_times[self.state.version] = t0
+        if reason == "map":
+            self._redraw_map()
+        if reason == "params":
+            self._sync_param_widgets()
+        self._request_plan()
+        for fn in list(self._state_listeners):
+            fn(reason)
+
+    def planners_to_run(self) -> tuple[str, ...]:
+        return tuple(n for n in (BASE, IMPROVED, *self._extra) if n in self.planner_names)
+
+    def _request_plan(self) -> None:
+        if not self.planner_names:
+            self.status_md.content = f"**{self.planner_error}**"
+            return
+        with self.state.lock:
+            version, gm = self.state.snapshot()
+            overrides = {g: dict(v) for g, v in self.state.overrides.items()}
+        self._edit_times.setdefault(version, time.perf_counter())
+        self.worker.submit(version, PlanRequest(gm, self.planners_to_run(), overrides))
+
+    def _deliver(self, version: int, outcome: PlanOutcome) -> None:
+        if version != self.state.version:  # an edit arrived while planning: drop, the newer plan follows
+            self.worker.dropped += 1
+            return
+        with self._view_lock:
+            self.outcome, self.outcome_version = outcome, version
+            self._redraw_paths()
+            self.drawn_version = version
+            t0 = self._edit_times.pop(version, None)
+            for k in [k for k in self._edit_times if k < version]:
+                del self._edit_times[k]
+            if t0 is not None:
+                self.redraw_latencies_ms.append((time.perf_counter() - t0) * 1e3)
+        for fn in list(self._drawn_listeners):
+            fn(version)
+
+    def on_paths_drawn(self, fn: Callable[[int], None]) -> None:
+        self._drawn_listeners.append(fn)
+
+    def _redraw_paths(self) -> None:
+        with self._view_lock:
+            scene = self.server.scene
+            out = self.outcome
+            gm = self.state.gm
+            r = gm.resolution
+            planners = self.planners_to_run()
+            # Remove planners no longer compared.
+            for name in list(self._path_nodes):
+                if name not in planners or out is None or name not in out.results:
+                    for h in self._path_nodes.pop(name):
+                        h.remove()
+            if out is not None:
+                for i, name in enumerate(planners):
+                    res = out.results.get(name)
+                    if res is None:
+                        continue
+                    c = self._colour(name)
+                    z = (0.06 + 0.02 * i) * r
+                    nodes = []
+                    found = res.found and len(res.path) >= 2
+                    nodes.append(
+                        scene.add_line_segments(
+                            f"/paths/{name}/final",
+                            geo.polyline_segments(res.path, r, z)
+                            if found
+                            else np.zeros((1, 2, 3), np.float32),
+                            colors=c,
+                            thickness=0.14 * r,
+                            visible=bool(found and self.show_smooth.value),
+                        )
+                    )
+                    raw = np.asarray(res.raw_path, dtype=np.float64)
+                    nodes.append(
+                        scene.add_line_segments(
+                            f"/paths/{name}/raw",
+                            geo.polyline_segments(raw, r, z - 0.01 * r)
+                            if len(raw) >= 2
+                            else np.zeros((1, 2, 3), np.float32),
+                            colors=_lighter(c),
+                            thickness=0.08 * r,
+                            visible=bool(len(raw) >= 2 and self.show_raw.value),
+                        )
+                    )
+                    m = res.expanded_mask
+                    if m is not None and m.any():
+                        ys, xs = np.nonzero(m)
+                        off = (i - 0.5) * 0.18 * r
+                        pts = np.stack([xs * r + off, ys * r, np.full(len(xs), 0.02 * r)], axis=1).astype(
+                            np.float32
+                        )
+                        nodes.append(
+                            scene.add_point_cloud(
+                                f"/paths/{name}/expanded",
+                                pts,
+                                colors=_lighter(c, 0.25),
+                                point_size=0.3 * r,
+                                point_shape="circle",
+                                visible=bool(self.show_expanded.value),
+                            )
+                        )
+                    self._path_nodes[name] = nodes
+            # table and status
+            if out is None:
+                self.table.content = "<p>planning…</p>"
+                self.status_md.content = "planning…"
+            else:
+                header, rows = metrics_rows(out, base=BASE, improved=IMPROVED, extra=tuple(self._extra))
+                self.table.content = table_html(header, rows, table_id="metrics-table")
+                lines = status_lines(out, planners)
+                self.status_md.content = (
+                    "\n\n".join(f"**{ln}**" for ln in lines)
+                    if lines
+                    else f"Both paths found; planned in {out.elapsed_ms:.1f} ms."
+                )
+
+    def close(self) -> None:
+        self.worker.stop()
+        with contextlib.suppress(Exception):
+            self.playback.close()
+        with contextlib.suppress(Exception):
+            self.crossing.close()
+
+
+# ------------------------------------------------------------------------------------------ assembly
+def param_groups() -> dict[str, type]:
+    """The parameter groups shown in the Parameters tab, from the algorithms' own config dataclasses."""
+    groups: dict[str, type] = {}
+    try:
+        from planners.base import planner_info, planner_names
+
+        for name in (IMPROVED, BASE, *[n for n in planner_names() if n not in (BASE, IMPROVED)]):
+            groups[name] = planner_info(name).config_cls
+    except Exception as e:
+        print(f"trenchnav serve: warning: planners unavailable ({type(e).__name__}: {e})", file=sys.stderr)
+    try:
+        from planners.dwa.config import DWAConfig, RobotLimits, SimConfig
+
+        groups.update({"robot": RobotLimits, "dwa": DWAConfig, "sim": SimConfig})
+    except Exception as e:
+        print(
+            f"trenchnav serve: warning: local planning unavailable ({type(e).__name__}: {e})", file=sys.stderr
+        )
+    return groups
+
+
+def create_dashboard(
+    gm: GridMap,
+    *,
+    host: str = "127.0.0.1",
+    port: int = 8080,
+    drafts_dir: Path | None = None,
+    config: Any = None,
+    source_path: Path | None = None,
+) -> tuple[viser.ViserServer, Dashboard]:
+    """Start a viser server on host:port with a dashboard for `gm`. The caller checks the port first."""
+    from .state import DashboardConfig
+
+    state = AppState(
+        gm,
+        config=config or DashboardConfig(),
+        drafts_dir=drafts_dir,
+        source_path=source_path,
+        param_groups=param_groups(),
+    )
+    server = viser.ViserServer(host=host, port=port, label="TrenchNav", verbose=False)
+    try:
+        dash = Dashboard(state, server)
+    except BaseException:
+        server.stop()
+        raise
+    return server, dash

@@ -1,0 +1,196 @@
+"""Browser-test fixtures: a dashboard on a free 127.0.0.1 port and the system Chromium driven by Playwright.
+
+A missing Chromium FAILS the tests with a clear message (it is installed by `.ci/run`); nothing is skipped.
+Screenshots go to artifacts/browser/ (gitignored)."""
+
+from __future__ import annotations
+
+import math
+import shutil
+import socket
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from app.dashboard import geometry as geo
+from app.dashboard.server import create_dashboard
+from planners.grid import Cell, GridMap
+
+REPO = Path(__file__).resolve().parents[2]
+ARTIFACTS = REPO / "artifacts" / "browser"
+CHROMIUM_ARGS = [
+    "--enable-unsafe-swiftshader",
+    "--use-gl=angle",
+    "--use-angle=swiftshader",  # WebGL without a GPU
+    "--no-sandbox",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+    "--disable-default-apps",
+]
+VIEWPORT = {"width": 1400, "height": 900}
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def chromium_path() -> str:
+    path = shutil.which("chromium") or "/usr/bin/chromium"
+    if not Path(path).exists():
+        pytest.fail(
+            "the browser tests need the system Chromium (Debian package `chromium`, installed by .ci/run); "
+            "`chromium` is not on PATH and /usr/bin/chromium does not exist",
+            pytrace=False,
+        )
+    return path
+
+
+def browser_test_map() -> GridMap:
+    """A 20x20 map with a wall that forces both planners around it (hand-made, independent of maps/)."""
+    cells = np.zeros((20, 20), dtype=np.uint8)
+    cells[4:16, 9] = Cell.OBSTACLE
+    cells[10, 3:7] = Cell.OBSTACLE
+    return GridMap(cells=cells, resolution=1.0, start=(1, 2), goal=(18, 17), name="browser-test")
+
+
+@pytest.fixture(scope="session")
+def browser():
+    from playwright.sync_api import sync_playwright
+
+    exe = chromium_path()
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=exe, args=CHROMIUM_ARGS, headless=True)
+        yield b
+        b.close()
+
+
+class Live:
+    """A running dashboard and helpers to drive pages against it."""
+
+    def __init__(self, server, dash, url: str):
+        self.server, self.dash, self.url = server, dash, url
+
+    def open(self, browser) -> tuple[object, object]:
+        """A new page, connected: returns (page, its viser ClientHandle)."""
+        before = set(self.server.get_clients())
+        page = browser.new_page(viewport=VIEWPORT)
+        page.goto(self.url)
+        page.get_by_text("Upload map", exact=True).first.wait_for(timeout=60_000)
+        client = None
+        end = time.monotonic() + 30
+        while time.monotonic() < end and client is None:
+            new = set(self.server.get_clients()) - before
+            if new:
+                client = self.server.get_clients()[max(new)]
+            else:
+                time.sleep(0.05)
+        assert client is not None, "the page connected no websocket client"
+        wait_for(lambda: client.camera is not None and client.camera.aspect > 0)
+        # Close the "software WebGL" notification, which may cover the map.
+        time.sleep(0.3)
+        return page, client
+
+    def idle(self) -> None:
+        """Wait until the paths of the state's current version are drawn."""
+        wait_for(
+            lambda: self.dash.drawn_version == self.dash.state.version and self.dash.worker.wait_idle(0.01),
+            timeout=60,
+            what="the plan of the current state to be drawn",
+        )
+
+    def screen_xy(self, page, client, cell: tuple[int, int]) -> tuple[float, float]:
+        """Page pixel coordinates of a cell's centre, projected through the client's camera."""
+        gm = self.dash.state.gm
+        p = geo.cell_centre(cell, gm.resolution)
+        u, v = world_to_screen(
+            np.asarray(client.camera.position),
+            np.asarray(client.camera.wxyz),
+            client.camera.fov,
+            client.camera.aspect,
+            p,
+        )
+        box = main_canvas_box(page)
+        return box["x"] + u * box["width"], box["y"] + v * box["height"]
+
+    repo = REPO
+
+    @staticmethod
+    def wait_for(pred, timeout: float = 20.0, what: str = "condition") -> None:
+        wait_for(pred, timeout, what)
+
+    @staticmethod
+    def shot(page, name: str) -> Path:
+        return shot(page, name)
+
+    def click_cell(self, page, client, cell: tuple[int, int]) -> None:
+        x, y = self.screen_xy(page, client, cell)
+        page.mouse.click(x, y)
+
+
+def world_to_screen(
+    cam_pos: np.ndarray, cam_wxyz: np.ndarray, fov: float, aspect: float, p: np.ndarray
+) -> tuple[float, float]:
+    """Pinhole projection with viser's camera convention (OpenCV: x right, y down, z forward; vertical fov);
+    returns (u, v) in [0, 1] with (0, 0) the top-left corner."""
+    w, x, y, z = cam_wxyz
+    r = np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+    pc = r.T @ (np.asarray(p, dtype=float) - cam_pos)
+    t = math.tan(fov / 2)
+    return 0.5 + pc[0] / pc[2] / (2 * t * aspect), 0.5 + pc[1] / pc[2] / (2 * t)
+
+
+def main_canvas_box(page) -> dict:
+    cs = page.locator("canvas")
+    boxes = [cs.nth(i).bounding_box() for i in range(cs.count())]
+    boxes = [b for b in boxes if b]
+    return max(boxes, key=lambda b: b["width"] * b["height"])
+
+
+def wait_for(pred, timeout: float = 20.0, what: str = "condition") -> None:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if pred():
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def shot(page, name: str) -> Path:
+    ARTIFACTS.mkdir(parents=True, exist_ok=True)
+    path = ARTIFACTS / f"{name}.png"
+    page.screenshot(path=str(path))
+    return path
+
+
+@pytest.fixture(scope="module")
+def live(tmp_path_factory) -> Iterator[Live]:
+    from app.dashboard.state import DashboardConfig
+
+    port = free_port()
+    drafts = tmp_path_factory.mktemp("drafts")
+    server, dash = create_dashboard(
+        browser_test_map(),
+        host="127.0.0.1",
+        port=port,
+        drafts_dir=drafts,
+        config=DashboardConfig(upload_limit_kb=4),
+    )
+    assert server.get_port() == port
+    lv = Live(server, dash, f"http://127.0.0.1:{port}/")
+    lv.idle()
+    yield lv
+    dash.close()
+    server.stop()

@@ -1,0 +1,157 @@
+"""Real browser tests: Playwright drives the system Chromium against a live dashboard on 127.0.0.1."""
+
+from __future__ import annotations
+
+import re
+import shutil
+
+import numpy as np
+
+from planners.grid import Cell
+
+
+def widget(page, label: str):
+    """The input element of the viser GUI row labelled `label` (a label, then its input, in one flex row)."""
+    lab = page.locator("label:visible").filter(has_text=re.compile(rf"^{re.escape(label)}( \(.*\))?$")).first
+    row = lab.locator("xpath=ancestor::div[contains(@class, 'mantine-Flex-root')][1]")
+    return row.locator("input").first
+
+
+def select_tool(page, current: str, label: str) -> None:
+    open_tab(page, "Map")
+    widget(page, "Tool").click()
+    page.get_by_role("option", name=label, exact=True).click()
+
+
+def open_tab(page, name: str) -> None:
+    page.get_by_role("tab", name=name).click()
+
+
+def table_text(page) -> str:
+    return page.locator("#metrics-table").inner_text()
+
+
+def test_page_loads_with_all_panels(live, browser):
+    page, _ = live.open(browser)
+    for tab in ("Map", "Planning", "Parameters", "Playback", "Crossing"):
+        assert page.get_by_role("tab", name=tab).is_visible()
+    for text in ("Tool", "Undo", "Upload map", "Save YAML", "Download YAML", "Bundled map"):
+        assert page.get_by_text(text, exact=True).first.is_visible(), text
+    open_tab(page, "Planning")
+    page.locator("#metrics-table").wait_for()
+    t = table_text(page)
+    for row in (
+        "The number of nodes (expanded)",
+        "The length of the path (grids)",
+        "The number of turns",
+        "Total degree of turns",
+        "Minimum clearance",
+        "Percentage reduction",
+    ):
+        assert row in t
+    path = live.shot(page, "planning")
+    (live.repo / "docs" / "screenshots").mkdir(parents=True, exist_ok=True)
+    shutil.copy(path, live.repo / "docs" / "screenshots" / "planning.png")
+    page.close()
+
+
+def test_click_on_the_path_blocks_it_and_the_table_changes(live, browser):
+    page, client = live.open(browser)
+    open_tab(page, "Planning")
+    page.locator("#metrics-table").wait_for()
+    before_table = table_text(page)
+    st = live.dash.state
+    res = live.dash.outcome.results["improved"]
+    # A free cell on the improved path's raw cell sequence, away from start and goal.
+    cell = next(
+        tuple(int(v) for v in c)
+        for c in res.raw_path[len(res.raw_path) // 2 :]
+        if st.gm.cells[int(c[1]), int(c[0])] == Cell.FREE and tuple(c) not in (st.gm.start, st.gm.goal)
+    )
+    v0 = st.version
+    live.click_cell(page, client, cell)
+    live.wait_for(lambda: st.version > v0, what="the click to reach the server")
+    assert st.gm.cells[cell[1], cell[0]] == Cell.OBSTACLE
+    live.idle()
+    live.wait_for(lambda: table_text(page) != before_table, what="the metrics table to change")
+    new_path = live.dash.outcome.results["improved"].raw_path
+    assert cell not in {tuple(int(v) for v in c) for c in new_path}
+    live.shot(page, "after-click")
+    page.close()
+
+
+def test_two_pages_see_each_others_edits(live, browser):
+    a, ca = live.open(browser)
+    b, _ = live.open(browser)
+    st = live.dash.state
+    info_b = b.get_by_text("dynamic obstacle(s)").first
+    before = info_b.inner_text()
+    select_tool(a, "Toggle obstacle", "Set goal")
+    v0 = st.version
+    live.click_cell(a, ca, (15, 3))
+    live.wait_for(lambda: st.version > v0, what="the goal edit")
+    assert st.gm.goal == (15, 3)
+    live.wait_for(lambda: "goal (15, 3)" in info_b.inner_text(), what="page B to show page A's edit")
+    assert info_b.inner_text() != before
+    select_tool(a, "Set goal", "Toggle obstacle")
+    a.close()
+    b.close()
+
+
+def test_start_on_an_obstacle_is_refused_with_a_notification(live, browser):
+    page, client = live.open(browser)
+    st = live.dash.state
+    ys, xs = np.nonzero(st.gm.cells == Cell.OBSTACLE)
+    cell = (int(xs[0]), int(ys[0]))
+    before = st.gm.copy()
+    select_tool(page, "Toggle obstacle", "Set start")
+    live.click_cell(page, client, cell)
+    page.get_by_text("is on an obstacle").first.wait_for(timeout=10_000)
+    assert st.gm == before
+    live.shot(page, "start-on-obstacle")
+    select_tool(page, "Set start", "Toggle obstacle")
+    page.close()
+
+
+def test_upload_over_the_limit_is_refused(live, browser, tmp_path):
+    page, _ = live.open(browser)
+    st = live.dash.state
+    before = st.gm.copy()
+    big = tmp_path / "big.map"
+    big.write_text("type octile\nheight 100\nwidth 100\nmap\n" + ("." * 100 + "\n") * 100)  # ~10 KiB > 4 KiB
+    with page.expect_file_chooser() as fc:
+        page.get_by_text("Upload map", exact=True).click()
+    fc.value.set_files(str(big))
+    page.get_by_text("exceeds the upload limit").first.wait_for(timeout=10_000)
+    assert st.gm == before
+    page.close()
+
+
+def test_nan_in_a_number_field_is_refused(live, browser):
+    page, _ = live.open(browser)
+    open_tab(page, "Parameters")
+    st = live.dash.state
+    before = dict(st.overrides)
+    field = widget(page, "repulsion_gain")
+    field.fill("NaN")
+    field.press("Enter")
+    page.get_by_text("Parameter not applied").first.wait_for(timeout=10_000)
+    assert st.overrides == before
+    page.close()
+
+
+def test_setting_a_parameter_replans(live, browser):
+    page, _ = live.open(browser)
+    open_tab(page, "Parameters")
+    st = live.dash.state
+    live.idle()
+    before = live.dash.outcome.results["improved"].metrics
+    field = widget(page, "smoothing")
+    v0 = st.version
+    field.click()  # the checkbox: switch key-point smoothing off
+    live.wait_for(lambda: st.version > v0, what="the parameter change")
+    assert st.overrides["improved"] == {"smoothing": False}
+    live.idle()
+    after = live.dash.outcome.results["improved"].metrics
+    assert after["turns"] >= before["turns"] and after != before
+    page.close()
