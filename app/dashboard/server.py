@@ -49,6 +49,7 @@ PATH_COLOURS: dict[str, tuple[int, int, int]] = {
 EXTRA_COLOURS = [(0, 150, 150), (150, 80, 40), (90, 90, 90), (200, 0, 120)]
 BASE, IMPROVED = "astar", "improved"
 AMBIENT_INTENSITY = 2.4
+HIDDEN_PARAMS = {("dwa", "critics")}
 
 
 def _lighter(c: tuple[int, int, int], f: float = 0.55) -> tuple[int, int, int]:
@@ -396,7 +397,10 @@ class Dashboard:
         gui, st = self.server.gui, self.state
         cls = st.param_groups[group]
         cfg = st.config_for(group)
-        ordered = sorted(specs(cls), key=lambda s: s.type is not bool)  # mechanism toggles first
+        # Mechanism toggles first; the DWA's critic list is not a widget: each fused run has its own (Eq. 4/7).
+        ordered = sorted(
+            (s for s in specs(cls) if (group, s.name) not in HIDDEN_PARAMS), key=lambda s: s.type is not bool
+        )
         for s in ordered:
             unit = f" ({s.unit})" if s.unit else ""
             rng = ""
