@@ -37,8 +37,10 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from .geometry import RobotGeometry
-from .strategies import CrossingConfig, Scene, Step
+from planners.params import ParamError
+
+from .geometry import RobotGeometry, load_geometry
+from .strategies import CrossingConfig, Scene, Step, strategy_steps
 
 CIRCLES = ("rear_wheel", "front_wheel", "front_flipper_tip", "rear_flipper_tip")
 BELTS = ("main_track", "front_flipper_belt", "rear_flipper_belt")
@@ -535,3 +537,97 @@ def _advance(g: RobotGeometry, scene: Scene, cfg: CrossingConfig, state: tuple[f
         if bad is None:
             return (p, xb, z), None
     return (p0, math.nan, z0), bad
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Planning a crossing: Table I, then the simulator as a check
+# ---------------------------------------------------------------------------------------------------------
+@dataclass
+class CrossingPlan:
+    """The answer to "can the robot cross a step of height h, and how": see `plan_crossing`."""
+
+    height: float
+    h_max: float
+    classification: str
+    strategy: str | None
+    passable: bool
+    reason: str
+    steps: tuple[Step, ...]
+    sim: SimResult | None
+    length: float = math.inf
+
+    @property
+    def duration(self) -> float:
+        return sum(s.duration for s in self.steps) if self.steps else math.nan
+
+    def to_json(self) -> dict:
+        sim = self.sim
+        tl = sim.timeline if sim is not None else None
+        return {
+            "height": self.height,
+            "h_max": self.h_max,
+            "classification": self.classification,
+            "strategy": self.strategy,
+            "passable": self.passable,
+            "reason": self.reason,
+            "length": None if math.isinf(self.length) else self.length,
+            "phases": [{"label": lab, "description": d, "t0": round(t0, 6), "t1": round(t1, 6)}
+                       for lab, d, t0, t1 in (sim.phases if sim else [])],
+            "timeline": [] if tl is None else [
+                [round(float(tl.t[k]), 4), round(float(tl.x[k]), 5), round(float(tl.z[k]), 5),
+                 round(math.degrees(tl.pitch[k]), 4), round(math.degrees(tl.front[k]), 4),
+                 round(math.degrees(tl.rear[k]), 4), round(float(tl.z_rear_point[k]), 5)] for k in range(len(tl))],
+            "peak_pitch_deg": None if sim is None else round(math.degrees(sim.peak_pitch), 4),
+            "min_stability_margin": None if sim is None else round(sim.min_margin, 5),
+        }
+
+
+STRATEGY_ALIASES = {"auto": "auto", "1": "strategy-1", "2": "strategy-2", "strategy-1": "strategy-1",
+                    "strategy-2": "strategy-2"}
+
+
+def plan_crossing(h: float, geometry: RobotGeometry | None = None, strategy: str = "auto", *,
+                  length: float = math.inf, cfg: CrossingConfig | None = None) -> CrossingPlan:
+    """Classify a step (Table I with the geometry's h_max), then simulate the sequence as a check.
+
+    `strategy` is "auto" (Table I), "1"/"strategy-1" or "2"/"strategy-2". `length` is the length of the step
+    top; a finite one adds the descent off the far side. The crossing is refused, with the reason, when
+    h > h_max, when the top is too short to stand on, or when the simulated crossing is not quasi-static or
+    lets the stability margin go negative.
+    """
+    from .classify import IMPASSABLE, check_height, classify
+
+    g = geometry or load_geometry()
+    cfg = cfg or CrossingConfig()
+    h = check_height(h)
+    key = STRATEGY_ALIASES.get(str(strategy).strip().lower())
+    if key is None:
+        raise ParamError("strategy", f"must be one of auto, 1, 2; got {strategy!r}")
+    if not (isinstance(length, int | float) and length > 0) or math.isnan(length):
+        raise ParamError("length", f"must be > 0 m (or inf for a long plateau), got {length!r}")
+    cls = classify(h, g.h_max)
+    chosen = cls if key == "auto" else key
+    if cls == IMPASSABLE:
+        return CrossingPlan(h, g.h_max, cls, None, False,
+                            f"h = {h:.3f} m exceeds h_max = {g.h_max:.2f} m (Table I: unable to pass through)",
+                            (), None, length)
+    need = g.body_length + g.wheel_radius + cfg.end_margin
+    if length < need:
+        return CrossingPlan(h, g.h_max, cls, chosen, False, f"the step top ({length:.2f} m) is too short to "
+                            f"stand on; the sequences need at least {need:.2f} m", (), None, length)
+    scene = Scene(h, g.main_axle_distance / 2 + cfg.start_gap, length)
+    steps = strategy_steps(chosen, scene, g, cfg)
+    sim = simulate(steps, scene, g, cfg)
+    final_cts = contacts(g, scene, sim.final["x"], sim.final["z"], sim.final["pitch"], sim.final["front"],
+                         sim.final["rear"], cfg.contact_tol)
+    where = "far_ground" if math.isfinite(length) else "step_top"
+    ends_right = bool(final_cts) and all(s in (where, "step_edge") for _, s, _, _ in final_cts)
+    if not sim.ok:
+        reason = f"simulated {chosen} fails: {sim.failure}"
+    elif sim.min_margin <= 0:
+        reason = f"simulated {chosen}: the stability margin reaches {sim.min_margin:.3f} m"
+    elif not ends_right:
+        reason = f"simulated {chosen} does not end on the {where.replace('_', ' ')}"
+    else:
+        reason = ""
+    return CrossingPlan(h, g.h_max, cls, chosen, reason == "", reason, steps, sim, length)

@@ -137,8 +137,10 @@ DESCENT_TEXT = {
           "edge and the rear wheel reaches it.",
     "D4": "(ours) Press the rear flipper down onto the step top behind the rear wheel.",
     "D5": "(ours) Drive on until the rear wheel is past the far edge, the rear flipper carrying the rear.",
-    "D6": "(ours) Raise both flippers to lower the robot onto the ground.",
-    "D7": "(ours) Drive away, retracting the rear flipper once it is clear of the obstacle.",
+    "D6": "(ours) Raise the front flipper and lower the rear one together, lowering the body level by a third.",
+    "D7": "(ours) Keep lowering the body level, to two thirds of the way down.",
+    "D8": "(ours) Finish lowering the body until the main tracks rest on the ground.",
+    "D9": "(ours) Drive away, retracting the flippers once the rear flipper is clear of the obstacle.",
 }
 
 
@@ -177,7 +179,8 @@ def _duration(cfg: CrossingConfig, drive: float, d_front: float, d_rear: float,
               drive_window: tuple[float, float], flipper_window: tuple[float, float]) -> float:
     t_drive = abs(drive) / cfg.drive_speed / max(1e-9, drive_window[1] - drive_window[0])
     t_flip = max(abs(d_front), abs(d_rear)) / cfg.flipper_rate / max(1e-9, flipper_window[1] - flipper_window[0])
-    return max(cfg.min_phase, t_drive, t_flip)
+    t = max(cfg.min_phase, t_drive, t_flip)
+    return math.ceil(t * cfg.sample_rate - 1e-9) / cfg.sample_rate  # whole timeline samples
 
 
 class _Builder:
@@ -268,22 +271,57 @@ def strategy_steps(strategy: str, scene: Scene, g: RobotGeometry, cfg: CrossingC
     return tuple(b.steps)
 
 
+def _rear_support_angle(g: RobotGeometry, scene: Scene, x_rear_axle: float, H: float) -> float:
+    """Rear flipper angle at which, with the body level at axle height H, the rear flipper just touches the
+    terrain (bisection on the simulator's exact gap; the gap shrinks as the tip is lowered)."""
+    from .simulator import part_gaps  # the simulator imports this module
+
+    x = x_rear_axle + g.main_axle_distance / 2
+
+    def gap(angle: float) -> float:
+        return float(part_gaps(g, scene, x, H, 0.0, g.flipper_home, angle)[2])
+
+    lo, hi = -g.belt_angle - math.radians(20), math.radians(85)
+    if gap(lo) > 0:
+        return lo
+    for _ in range(40):
+        mid = (lo + hi) / 2
+        if gap(mid) > 0:
+            hi = mid
+        else:
+            lo = mid
+    return hi
+
+
 def _add_descent(b: _Builder, scene: Scene) -> None:
-    """Steps D1-D7: off the far edge at x_far, from the level pose on top (beyond the paper)."""
+    """Steps D1-D9: off the far edge at x_far, from the level pose on top (beyond the paper).
+
+    The front flipper goes down to the lower ground first (D2, like the rear flipper of strategy 2 in
+    reverse); the rear flipper then carries the rear over the edge, its belt on the edge, and the body is
+    lowered level in three keyframes: with the axles at height H the front flipper tip stands on the lower
+    ground (phi_f = -asin((H - r_t)/l_f)) and the rear flipper just touches the edge (found by bisection on
+    the simulator's gap), ending with the rear flipper tip on the edge as in climbing step (b).
+    """
     g, cfg = b.g, b.cfg
     b.texts = {**b.texts, **DESCENT_TEXT}
     L, r, rt, lf = g.main_axle_distance, g.wheel_radius, g.flipper_tip_radius, g.flipper_length
     h, xe = scene.height, scene.x_far
     home = g.flipper_home
-    reach = -math.asin(min(1.0, (h + r - rt) / lf))  # front tip on the lower ground, body level at h + r
-    rear_up = min(g.flipper_upper, math.asin(min(1.0, (h + rt - r) / lf)) + math.radians(10))
+
+    def front_at(H: float) -> float:
+        return -math.asin(max(-1.0, min(1.0, (H - rt) / lf)))
+
+    x_ra = xe + lf * math.cos(_front_on_edge_angle(h, g))  # rear axle where the rear tip ends on the edge
     b.add("D1", front=home, rear=home, to_x=xe + rt + 0.02 - L / 2)
-    b.add("D2", front=reach - cfg.press_angle)
+    b.add("D2", front=front_at(h + r) - cfg.press_angle)
     b.add("D3", to_x=xe - 0.06 + L / 2)
     b.add("D4", rear=-g.belt_angle - cfg.press_angle)
-    b.add("D5", to_x=xe + r + 0.02 + L / 2)
-    b.add("D6", front=home, rear=rear_up)
-    x_end = b.x + 0.5
+    b.add("D5", to_x=x_ra + L / 2)
+    for label, k in (("D6", 1), ("D7", 2), ("D8", 3)):
+        H = h + r - k * h / 3
+        b.add(label, front=front_at(H) - (cfg.press_angle if k < 3 else 0.0),
+              rear=_rear_support_angle(g, scene, x_ra, H) - (cfg.press_angle if k < 3 else 0.0))
+    rear_clear = b.rear
     ra0 = b.x - L / 2
-    start = (xe + rt + 0.03 + lf * math.cos(rear_up) - ra0) / 0.5
-    b.add("D7", rear=home, to_x=x_end, flipper_window=(min(max(start, 0.0), 0.9), 1.0))
+    start = (xe + rt + 0.03 + lf * math.cos(rear_clear) - ra0) / 0.5
+    b.add("D9", front=home, rear=home, to_x=b.x + 0.5, flipper_window=(min(max(start, 0.0), 0.9), 1.0))
