@@ -45,11 +45,11 @@ def naive_step(
     n = len(V)
     n_pred = planner.n_pred
     check = planner.check_steps(V)
-    ends, clear_pred, clear_check = [], [], []
-    now = None
+    ends, clear_pred, static_check, dyn_check = [], [], [], []
+    static_now = dyn_now = None
     for s in range(n):
         v, w = float(V[s]), float(W[s])
-        cp = cc = math.inf
+        cp = cs = cd = math.inf
         end = (x0, y0, th0)
         for k in range(planner.n_steps + 1):
             t = k * c.dt
@@ -59,25 +59,28 @@ def naive_step(
             else:
                 x = x0 + v * t * math.cos(th0)
                 y = y0 + v * t * math.sin(th0)
-            d = _field_at(field, x / resolution, y / resolution) * resolution
+            ds = _field_at(field, x / resolution, y / resolution) * resolution
+            dd = math.inf
             for o in range(len(obs.radii)):
                 tau = t if c.predict_dynamic else 0.0
                 ox = obs.positions[o, 0] + obs.velocities[o, 0] * tau
                 oy = obs.positions[o, 1] + obs.velocities[o, 1] * tau
-                d = min(d, math.hypot(x - ox, y - oy) - obs.radii[o])
-            if k == 0 and now is None:
-                now = d
+                dd = min(dd, math.hypot(x - ox, y - oy) - obs.radii[o])
+            if k == 0 and static_now is None:
+                static_now, dyn_now = ds, dd
             if k <= n_pred:
-                cp = min(cp, d)
+                cp = min(cp, ds, dd)
             if k <= check[s]:
-                cc = min(cc, d)
+                cs, cd = min(cs, ds), min(cd, dd)
             if k == n_pred:
                 end = (x, y, th0 + w * t)
         ends.append(end)
         clear_pred.append(cp)
-        clear_check.append(cc)
-    threshold = min(c.safe_distance, now)
-    adm = [clear_check[s] >= threshold - 1e-12 for s in range(n)]
+        static_check.append(cs)
+        dyn_check.append(cd)
+    thr_s = min(c.safe_distance, static_now)
+    thr_d = min(c.safe_distance, dyn_now)
+    adm = [static_check[s] >= thr_s - 1e-12 and dyn_check[s] >= thr_d - 1e-12 for s in range(n)]
     if speed_cap is not None:
         v_lim = max(speed_cap, min(float(u) for u in V))
         adm = [adm[s] and float(V[s]) <= v_lim + 1e-12 for s in range(n)]

@@ -14,6 +14,8 @@ The step, top to bottom:
 4. Admissibility: a sample is admissible when the clearance along its check horizon never drops below the
    safe distance. If the robot is already closer than that (a moving obstacle came to it, or an obstacle
    appeared), the bar is its current clearance: a trajectory may not get any closer, so it can escape.
+   Static and moving obstacles have separate bars, so escaping a moving obstacle never licenses getting
+   closer than the safe distance to a wall.
    Samples outside the window are never generated. A caller may pass a speed cap (the simulation's route
    braking: slow enough to stop at the goal and to take the next turns); faster samples are inadmissible,
    except the window's slowest speed when even that is above the cap.
@@ -61,7 +63,11 @@ class StepResult:
     check_len: np.ndarray  # [n] number of steps (after k = 0) in each sample's admissibility check
     clearance_check: np.ndarray  # [n] min clearance over the check horizon
     clearance_pred: np.ndarray  # [n] min clearance over the prediction (the dist critic's input)
-    threshold: float  # the admissibility bar used this step
+    threshold: float  # the lower of the two admissibility bars used this step
+    thr_static: float  # bar for static obstacles: min(safe distance, static clearance now)
+    thr_dyn: float  # bar for moving obstacles: min(safe distance, their clearance now)
+    static_check: np.ndarray  # [n] min static clearance over the check horizon
+    dyn_check: np.ndarray  # [n] min moving-obstacle clearance over the check horizon (inf: none seen)
     admissible: np.ndarray  # [n] bool
     normalised: dict[str, np.ndarray]  # critic -> [n] normalised scores (0 where inadmissible)
     total: np.ndarray  # [n] weighted sum (-inf where inadmissible)
@@ -108,22 +114,28 @@ class DWAPlanner:
         # 2. predicted trajectories, [n, M+1]
         xs, ys, ths = arc(x0, y0, th0, V[:, None], W[:, None], self.times[None, :])
         # 3. clearance of every predicted point
-        clear = obs.static(xs, ys)
+        static = obs.static(xs, ys)
+        dyn = np.full(static.shape, np.inf)
         if len(obs.radii):
             tau = self.times if c.predict_dynamic else np.zeros_like(self.times)
             ox = obs.positions[:, 0, None] + obs.velocities[:, 0, None] * tau[None, :]  # [o, M+1]
             oy = obs.positions[:, 1, None] + obs.velocities[:, 1, None] * tau[None, :]
             d = np.hypot(xs[None] - ox[:, None, :], ys[None] - oy[:, None, :]) - obs.radii[:, None, None]
-            clear = np.minimum(clear, d.min(axis=0))
-        # 4. admissibility over each sample's check horizon
+            dyn = d.min(axis=0)
+        clear = np.minimum(static, dyn)
+        # 4. admissibility over each sample's check horizon, static and moving obstacles each with its own bar
         n_check = self.check_steps(V)
         k = np.arange(self.n_steps + 1)
         in_check = k[None, :] <= n_check[:, None]
-        clearance_check = np.where(in_check, clear, np.inf).min(axis=1)
+        static_check = np.where(in_check, static, np.inf).min(axis=1)
+        dyn_check = np.where(in_check, dyn, np.inf).min(axis=1)
+        clearance_check = np.minimum(static_check, dyn_check)
         clearance_pred = clear[:, : self.n_pred + 1].min(axis=1)
-        now = float(clear[0, 0])  # the k = 0 point is the robot's position for every sample
-        threshold = min(c.safe_distance, now)
-        admissible = clearance_check >= threshold - 1e-12
+        # the k = 0 point is the robot's position for every sample
+        thr_static = min(c.safe_distance, float(static[0, 0]))
+        thr_dyn = min(c.safe_distance, float(dyn[0, 0]))
+        threshold = min(thr_static, thr_dyn)
+        admissible = (static_check >= thr_static - 1e-12) & (dyn_check >= thr_dyn - 1e-12)
         if speed_cap is not None:
             cap = max(speed_cap, float(V.min())) + 1e-12
             admissible &= np.less_equal(V, cap)
@@ -169,6 +181,10 @@ class DWAPlanner:
             clearance_check=clearance_check,
             clearance_pred=clearance_pred,
             threshold=threshold,
+            thr_static=thr_static,
+            thr_dyn=thr_dyn,
+            static_check=static_check,
+            dyn_check=dyn_check,
             admissible=admissible,
             normalised=normalised,
             total=total,
