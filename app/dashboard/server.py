@@ -320,6 +320,21 @@ class Dashboard:
         self.legend_md = gui.add_markdown(self._legend())
         self.status_md = gui.add_markdown("planning…")
         self.table = gui.add_html("<p>planning…</p>")
+        with gui.add_folder("Crossings on the improved path", expand_by_default=False):
+            self.cross_dd = gui.add_dropdown("Crossing", ("(none)",), initial_value="(none)")
+            play = gui.add_button("Play crossing in 3-D", icon=viser.Icon.STAIRS_UP)
+
+            @play.on_click
+            @_guard
+            def _(ev: viser.GuiEvent) -> None:
+                res = self.outcome.results.get(IMPROVED) if self.outcome else None
+                items = {self._crossing_label(c): c for c in (res.crossings if res else [])}
+                c = items.get(self.cross_dd.value)
+                if c is None:
+                    notify(ev.client, Outcome(False, "the improved path crosses no step"))
+                    return
+                self.crossing.play_event(c.height, c.strategy, ev.client)
+
         others = [n for n in self.planner_names if n not in (BASE, IMPROVED)]
         self._extra_boxes: dict[str, Any] = {}
         if others:
@@ -738,6 +753,11 @@ class Dashboard:
                             )
                         )
                     self._path_nodes[name] = nodes
+            res = out.results.get(IMPROVED) if out is not None else None
+            labels = tuple(self._crossing_label(c) for c in (res.crossings if res else [])) or ("(none)",)
+            if tuple(self.cross_dd.options) != labels:
+                self.cross_dd.options = labels
+                self.cross_dd.value = labels[0]
             # table and status
             if out is None:
                 self.table.content = "<p>planning…</p>"
@@ -751,6 +771,10 @@ class Dashboard:
                     if lines
                     else f"Both paths found; planned in {out.elapsed_ms:.1f} ms."
                 )
+
+    @staticmethod
+    def _crossing_label(c: Any) -> str:
+        return f"cell ({c.cell[0]}, {c.cell[1]}): {c.height * 1000:.0f} mm, {c.strategy}"
 
     def close(self) -> None:
         self.worker.stop()
