@@ -226,6 +226,7 @@ class PlaybackPanel:
             data=(np.zeros(2), np.zeros(2), np.zeros(2)),
             series=self._series("v (m/s)"),
             title="v against time",
+            scales={"x": {"time": False}},
             aspect=2.0,
             visible=False,
         )
@@ -233,6 +234,7 @@ class PlaybackPanel:
             data=(np.zeros(2), np.zeros(2), np.zeros(2)),
             series=self._series("ω (rad/s)"),
             title="ω against time",
+            scales={"x": {"time": False}},
             aspect=2.0,
             visible=False,
         )
