@@ -40,8 +40,11 @@ def check_height(h: float, key: str = "height") -> float:
     if v < 0:
         raise ParamError(key, f"must be >= 0 m, got {v:g}")
     if v > PLAUSIBLE_MAX_M:
-        raise ParamError(key, f"{v:g} m is not a plausible step height; heights are in metres "
-                         f"(did you mean {v / 1000:g} m = {v:g} mm, or {v / 100:g} m = {v:g} cm?)")
+        raise ParamError(
+            key,
+            f"{v:g} m is not a plausible step height; heights are in metres "
+            f"(did you mean {v / 1000:g} m = {v:g} mm, or {v / 100:g} m = {v:g} cm?)",
+        )
     return v
 
 

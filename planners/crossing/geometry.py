@@ -81,10 +81,27 @@ class RobotGeometry:
             v = getattr(self, f.name)
             if not isinstance(v, float) or not math.isfinite(v):
                 raise ParamError(f.name, f"{source}: must be a finite number, got {v!r}")
-        positive = ("h_max", "main_axle_distance", "wheel_radius", "body_length", "body_width", "body_height",
-                    "track_width", "flipper_width", "flipper_length", "flipper_tip_radius", "mass",
-                    "arm_base_height", "arm_upper_length", "arm_fore_length", "arm_wrist_length",
-                    "arm_joint_limit", "arm_pitch_limit", "lidar_height", "tracker_target_height")
+        positive = (
+            "h_max",
+            "main_axle_distance",
+            "wheel_radius",
+            "body_length",
+            "body_width",
+            "body_height",
+            "track_width",
+            "flipper_width",
+            "flipper_length",
+            "flipper_tip_radius",
+            "mass",
+            "arm_base_height",
+            "arm_upper_length",
+            "arm_fore_length",
+            "arm_wrist_length",
+            "arm_joint_limit",
+            "arm_pitch_limit",
+            "lidar_height",
+            "tracker_target_height",
+        )
         for name in positive:
             if getattr(self, name) <= 0:
                 raise ParamError(name, f"{source}: must be > 0, got {getattr(self, name)}")
@@ -97,8 +114,11 @@ class RobotGeometry:
         if not self.flipper_lower < self.flipper_home < self.flipper_upper:
             raise ParamError("flipper_home", f"{source}: must lie strictly inside the flipper joint limits")
         if self.h_max > self.rear_lift_limit + 1e-9:
-            raise ParamError("h_max", f"{source}: {self.h_max} m exceeds what the flippers can lift "
-                             f"(flipper_length + flipper_tip_radius - wheel_radius = {self.rear_lift_limit:.3f} m)")
+            raise ParamError(
+                "h_max",
+                f"{source}: {self.h_max} m exceeds what the flippers can lift "
+                f"(flipper_length + flipper_tip_radius - wheel_radius = {self.rear_lift_limit:.3f} m)",
+            )
         return self
 
 

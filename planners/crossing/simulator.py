@@ -142,10 +142,17 @@ def parts(g: RobotGeometry, x: float, z, pitch, front: float, rear: float):
     fa = to_world(bp["front_axle"], x, z, pitch)
     ft = to_world(bp["front_tip"], x, z, pitch)
     rtp = to_world(bp["rear_tip"], x, z, pitch)
-    circles = {"rear_wheel": (*ra, r), "front_wheel": (*fa, r), "front_flipper_tip": (*ft, rt),
-               "rear_flipper_tip": (*rtp, rt)}
-    belts = {"main_track": _tangents(*ra, r, *fa, r), "front_flipper_belt": _tangents(*fa, r, *ft, rt),
-             "rear_flipper_belt": _tangents(*ra, r, *rtp, rt)}
+    circles = {
+        "rear_wheel": (*ra, r),
+        "front_wheel": (*fa, r),
+        "front_flipper_tip": (*ft, rt),
+        "rear_flipper_tip": (*rtp, rt),
+    }
+    belts = {
+        "main_track": _tangents(*ra, r, *fa, r),
+        "front_flipper_belt": _tangents(*fa, r, *ft, rt),
+        "rear_flipper_belt": _tangents(*ra, r, *rtp, rt),
+    }
     return circles, belts
 
 
@@ -219,12 +226,15 @@ def _contact_range_segment(px, pz, qx, qz, a, b, c, tol):
     return (lo, min(hi, x_cut)) if k > 0 else (max(lo, x_cut), hi)
 
 
-def contacts(g: RobotGeometry, scene: Scene, x: float, z: float, pitch: float, front: float, rear: float,
-             tol: float) -> list[tuple[str, str, float, float]]:
+def contacts(
+    g: RobotGeometry, scene: Scene, x: float, z: float, pitch: float, front: float, rear: float, tol: float
+) -> list[tuple[str, str, float, float]]:
     """Contacts of a pose: (part, surface, x_lo, x_hi). An edge contact is one confined to a step edge."""
     circles, belts = parts(g, x, z, pitch, front, rear)
     out = []
-    edges = [(scene.x_step, "step_edge")] + ([(scene.x_far, "far_edge")] if math.isfinite(scene.x_far) else [])
+    edges = [(scene.x_step, "step_edge")] + (
+        [(scene.x_far, "far_edge")] if math.isfinite(scene.x_far) else []
+    )
     for a, b, c, surface in terrain_pieces(scene):
         found: list[tuple[str, tuple[float, float]]] = []
         for name, (cx, cz, rad) in circles.items():
@@ -256,8 +266,9 @@ def contacts(g: RobotGeometry, scene: Scene, x: float, z: float, pitch: float, f
     return [(n, s, lo, hi) for (n, s), (lo, hi) in merged.items()]
 
 
-def stability_margin(g: RobotGeometry, x: float, z: float, pitch: float,
-                     cts: list[tuple[str, str, float, float]]) -> float:
+def stability_margin(
+    g: RobotGeometry, x: float, z: float, pitch: float, cts: list[tuple[str, str, float, float]]
+) -> float:
     """Distance from the CoG's ground projection to the nearer end of the support span (negative: outside)."""
     if not cts:
         return -math.inf
@@ -323,8 +334,15 @@ def _part_gaps_kernel(dims, pa, pb, pc, x, z, pitch, front, rear, out):
             sa = math.sqrt(max(0.0, 1.0 - ca * ca))
             for sgn in (1.0, -1.0):
                 mx, mz = ca * ux - sgn * sa * uz, ca * uz + sgn * sa * ux
-                gap = _segment_gap_k(wx[i1] + rad[i1] * mx, wz[i1] + rad[i1] * mz,
-                                     wx[i2] + rad[i2] * mx, wz[i2] + rad[i2] * mz, pa[j], pb[j], pc[j])
+                gap = _segment_gap_k(
+                    wx[i1] + rad[i1] * mx,
+                    wz[i1] + rad[i1] * mz,
+                    wx[i2] + rad[i2] * mx,
+                    wz[i2] + rad[i2] * mz,
+                    pa[j],
+                    pb[j],
+                    pc[j],
+                )
                 out[k] = min(out[k], gap)
 
 
@@ -347,26 +365,42 @@ def _energy_kernel(dims, pa, pb, pc, x_cog, pitches, front, rear, e_out, x_out, 
 
 
 def _kernel_args(g: RobotGeometry, scene: Scene):
-    dims = np.array([g.main_axle_distance, g.wheel_radius, g.flipper_tip_radius, g.flipper_length,
-                     g.cog_x, g.cog_z])
+    dims = np.array(
+        [g.main_axle_distance, g.wheel_radius, g.flipper_tip_radius, g.flipper_length, g.cog_x, g.cog_z]
+    )
     pieces = terrain_pieces(scene)
-    return (dims, np.array([p[0] for p in pieces]), np.array([p[1] for p in pieces]),
-            np.array([p[2] for p in pieces]))
+    return (
+        dims,
+        np.array([p[0] for p in pieces]),
+        np.array([p[1] for p in pieces]),
+        np.array([p[2] for p in pieces]),
+    )
 
 
-def part_gaps(g: RobotGeometry, scene: Scene, x: float, z: float, pitch: float, front: float, rear: float
-              ) -> np.ndarray:
+def part_gaps(
+    g: RobotGeometry, scene: Scene, x: float, z: float, pitch: float, front: float, rear: float
+) -> np.ndarray:
     """Vertical gaps (main track with wheels, front flipper, rear flipper) of a pose to the terrain."""
     out = np.empty(3)
-    _part_gaps_kernel(*_kernel_args(g, scene), float(x), float(z), float(pitch), float(front), float(rear), out)
+    _part_gaps_kernel(
+        *_kernel_args(g, scene), float(x), float(z), float(pitch), float(front), float(rear), out
+    )
     return out
 
 
 def _energy(g: RobotGeometry, scene: Scene, x_cog: float, pitch: np.ndarray, front: float, rear: float):
     """CoG height, base x and base z*(theta1) over an array of pitches (compiled kernel)."""
     e, x, z = np.empty(len(pitch)), np.empty(len(pitch)), np.empty(len(pitch))
-    _energy_kernel(*_kernel_args(g, scene), float(x_cog), np.ascontiguousarray(pitch, dtype=np.float64),
-                   float(front), float(rear), e, x, z)
+    _energy_kernel(
+        *_kernel_args(g, scene),
+        float(x_cog),
+        np.ascontiguousarray(pitch, dtype=np.float64),
+        float(front),
+        float(rear),
+        e,
+        x,
+        z,
+    )
     return e, x, z
 
 
@@ -384,8 +418,15 @@ def _descend(values: np.ndarray, i: int) -> int:
         i = best
 
 
-def settle(g: RobotGeometry, scene: Scene, x_cog: float, front: float, rear: float, pitch0: float,
-           max_travel: float = math.radians(45)) -> tuple[float, float, float, float]:
+def settle(
+    g: RobotGeometry,
+    scene: Scene,
+    x_cog: float,
+    front: float,
+    rear: float,
+    pitch0: float,
+    max_travel: float = math.radians(45),
+) -> tuple[float, float, float, float]:
     """Resting pose continuous with pitch0, the CoG at horizontal position x_cog: (pitch, x, z, pitch travel).
 
     A coarse-to-fine downhill walk in pitch from pitch0 to the nearest local minimum of the CoG height.
@@ -408,8 +449,9 @@ def settle(g: RobotGeometry, scene: Scene, x_cog: float, front: float, rear: flo
     return p, float(x[0]), float(z[0]), travel
 
 
-def simulate(steps: tuple[Step, ...] | list[Step], scene: Scene, g: RobotGeometry,
-             cfg: CrossingConfig | None = None) -> SimResult:
+def simulate(
+    steps: tuple[Step, ...] | list[Step], scene: Scene, g: RobotGeometry, cfg: CrossingConfig | None = None
+) -> SimResult:
     """Replay `steps` on `scene`; stop at the first non-quasi-static move (see the module docstring).
 
     The drive moves the CoG's horizontal position: the tracks push the robot forward, and the horizontal force
@@ -467,25 +509,51 @@ def simulate(steps: tuple[Step, ...] | list[Step], scene: Scene, g: RobotGeometr
                 t = t0 + (j // m) * dt
                 margin = record(k)
                 if margin < 0:
-                    failure = (f"step ({st.label}) at t = {t:.2f} s: the CoG is outside the support span "
-                               f"(stability margin {margin:.3f} m)")
+                    failure = (
+                        f"step ({st.label}) at t = {t:.2f} s: the CoG is outside the support span "
+                        f"(stability margin {margin:.3f} m)"
+                    )
                     break
         phases.append((st.label, st.description, t0, t))
         if failure is not None:
             break
 
     arr = np.array(rows, dtype=float)
-    tl = Timeline(t=arr[:, 0], x=arr[:, 1], z=arr[:, 2], pitch=arr[:, 3], front=arr[:, 4], rear=arr[:, 5],
-                  z_rear_point=arr[:, 6], margin=arr[:, 7], phase=arr[:, 8].astype(int), contacts=cts_rows)
+    tl = Timeline(
+        t=arr[:, 0],
+        x=arr[:, 1],
+        z=arr[:, 2],
+        pitch=arr[:, 3],
+        front=arr[:, 4],
+        rear=arr[:, 5],
+        z_rear_point=arr[:, 6],
+        margin=arr[:, 7],
+        phase=arr[:, 8].astype(int),
+        contacts=cts_rows,
+    )
     final_cts = contacts(g, scene, x, z, pitch, front, rear, cfg.contact_tol)
     on_top = bool(final_cts) and all(s in ("step_top", "step_edge") for _, s, _, _ in final_cts)
-    return SimResult(ok=failure is None, failure=failure, timeline=tl, phases=phases,
-                     peak_pitch=float(np.max(np.abs(tl.pitch))), min_margin=float(np.min(tl.margin)),
-                     final={"x": x, "z": z, "pitch": pitch, "front": front, "rear": rear}, on_top=on_top)
+    return SimResult(
+        ok=failure is None,
+        failure=failure,
+        timeline=tl,
+        phases=phases,
+        peak_pitch=float(np.max(np.abs(tl.pitch))),
+        min_margin=float(np.min(tl.margin)),
+        final={"x": x, "z": z, "pitch": pitch, "front": front, "rear": rear},
+        on_top=on_top,
+    )
 
 
-def _follow_down(g: RobotGeometry, scene: Scene, cfg: CrossingConfig, pose: tuple[float, ...], which: int,
-                 bound: float, max_turn: float) -> float:
+def _follow_down(
+    g: RobotGeometry,
+    scene: Scene,
+    cfg: CrossingConfig,
+    pose: tuple[float, ...],
+    which: int,
+    bound: float,
+    max_turn: float,
+) -> float:
     """Lower flipper `which` (1 front, 2 rear) toward `bound` until it touches the terrain, at most max_turn."""
     x, z, pitch, front, rear = pose
     cur = front if which == 1 else rear
@@ -509,8 +577,13 @@ def _follow_down(g: RobotGeometry, scene: Scene, cfg: CrossingConfig, pose: tupl
     return hi
 
 
-def _advance(g: RobotGeometry, scene: Scene, cfg: CrossingConfig, state: tuple[float, ...],
-             target: tuple[float, float, float]) -> tuple[tuple[float, float, float], str | None]:
+def _advance(
+    g: RobotGeometry,
+    scene: Scene,
+    cfg: CrossingConfig,
+    state: tuple[float, ...],
+    target: tuple[float, float, float],
+) -> tuple[tuple[float, float, float], str | None]:
     """Move from `state` (x_cog, front, rear, pitch, z) to the commanded `target` (x_cog, front, rear).
 
     Returns the new (pitch, base x, base z). A move whose pose changes more than the jump thresholds is retried
@@ -526,11 +599,15 @@ def _advance(g: RobotGeometry, scene: Scene, cfg: CrossingConfig, state: tuple[f
             xi, fi, ri = (x0 + u * (target[0] - x0), f0 + u * (target[1] - f0), r0 + u * (target[2] - r0))
             p_new, x_new, z_new, travel = settle(g, scene, xi, fi, ri, p)
             if z_new - z > cfg.jump_z:
-                bad = (f"blocked: a part ran into the step face (the base would jump {1000 * (z_new - z):.0f} mm "
-                       "up in one move)")
+                bad = (
+                    f"blocked: a part ran into the step face (the base would jump {1000 * (z_new - z):.0f} mm "
+                    "up in one move)"
+                )
             elif travel > cfg.jump_pitch or abs(z_new - z) > cfg.jump_z:
-                bad = (f"tipping: the robot rotated {math.degrees(travel):.1f} deg in one move (no quasi-static "
-                       "pose near the previous one)")
+                bad = (
+                    f"tipping: the robot rotated {math.degrees(travel):.1f} deg in one move (no quasi-static "
+                    "pose near the previous one)"
+                )
             if bad:
                 break
             p, xb, z = p_new, x_new, z_new
@@ -571,23 +648,46 @@ class CrossingPlan:
             "passable": self.passable,
             "reason": self.reason,
             "length": None if math.isinf(self.length) else self.length,
-            "phases": [{"label": lab, "description": d, "t0": round(t0, 6), "t1": round(t1, 6)}
-                       for lab, d, t0, t1 in (sim.phases if sim else [])],
-            "timeline": [] if tl is None else [
-                [round(float(tl.t[k]), 4), round(float(tl.x[k]), 5), round(float(tl.z[k]), 5),
-                 round(math.degrees(tl.pitch[k]), 4), round(math.degrees(tl.front[k]), 4),
-                 round(math.degrees(tl.rear[k]), 4), round(float(tl.z_rear_point[k]), 5)] for k in range(len(tl))],
+            "phases": [
+                {"label": lab, "description": d, "t0": round(t0, 6), "t1": round(t1, 6)}
+                for lab, d, t0, t1 in (sim.phases if sim else [])
+            ],
+            "timeline": []
+            if tl is None
+            else [
+                [
+                    round(float(tl.t[k]), 4),
+                    round(float(tl.x[k]), 5),
+                    round(float(tl.z[k]), 5),
+                    round(math.degrees(tl.pitch[k]), 4),
+                    round(math.degrees(tl.front[k]), 4),
+                    round(math.degrees(tl.rear[k]), 4),
+                    round(float(tl.z_rear_point[k]), 5),
+                ]
+                for k in range(len(tl))
+            ],
             "peak_pitch_deg": None if sim is None else round(math.degrees(sim.peak_pitch), 4),
             "min_stability_margin": None if sim is None else round(sim.min_margin, 5),
         }
 
 
-STRATEGY_ALIASES = {"auto": "auto", "1": "strategy-1", "2": "strategy-2", "strategy-1": "strategy-1",
-                    "strategy-2": "strategy-2"}
+STRATEGY_ALIASES = {
+    "auto": "auto",
+    "1": "strategy-1",
+    "2": "strategy-2",
+    "strategy-1": "strategy-1",
+    "strategy-2": "strategy-2",
+}
 
 
-def plan_crossing(h: float, geometry: RobotGeometry | None = None, strategy: str = "auto", *,
-                  length: float = math.inf, cfg: CrossingConfig | None = None) -> CrossingPlan:
+def plan_crossing(
+    h: float,
+    geometry: RobotGeometry | None = None,
+    strategy: str = "auto",
+    *,
+    length: float = math.inf,
+    cfg: CrossingConfig | None = None,
+) -> CrossingPlan:
     """Classify a step (Table I with the geometry's h_max), then simulate the sequence as a check.
 
     `strategy` is "auto" (Table I), "1"/"strategy-1" or "2"/"strategy-2". `length` is the length of the step
@@ -608,18 +708,44 @@ def plan_crossing(h: float, geometry: RobotGeometry | None = None, strategy: str
     cls = classify(h, g.h_max)
     chosen = cls if key == "auto" else key
     if cls == IMPASSABLE:
-        return CrossingPlan(h, g.h_max, cls, None, False,
-                            f"h = {h:.3f} m exceeds h_max = {g.h_max:.2f} m (Table I: unable to pass through)",
-                            (), None, length)
+        return CrossingPlan(
+            h,
+            g.h_max,
+            cls,
+            None,
+            False,
+            f"h = {h:.3f} m exceeds h_max = {g.h_max:.2f} m (Table I: unable to pass through)",
+            (),
+            None,
+            length,
+        )
     need = g.body_length + g.wheel_radius + cfg.end_margin
     if length < need:
-        return CrossingPlan(h, g.h_max, cls, chosen, False, f"the step top ({length:.2f} m) is too short to "
-                            f"stand on; the sequences need at least {need:.2f} m", (), None, length)
+        return CrossingPlan(
+            h,
+            g.h_max,
+            cls,
+            chosen,
+            False,
+            f"the step top ({length:.2f} m) is too short to "
+            f"stand on; the sequences need at least {need:.2f} m",
+            (),
+            None,
+            length,
+        )
     scene = Scene(h, g.main_axle_distance / 2 + cfg.start_gap, length)
     steps = strategy_steps(chosen, scene, g, cfg)
     sim = simulate(steps, scene, g, cfg)
-    final_cts = contacts(g, scene, sim.final["x"], sim.final["z"], sim.final["pitch"], sim.final["front"],
-                         sim.final["rear"], cfg.contact_tol)
+    final_cts = contacts(
+        g,
+        scene,
+        sim.final["x"],
+        sim.final["z"],
+        sim.final["pitch"],
+        sim.final["front"],
+        sim.final["rear"],
+        cfg.contact_tol,
+    )
     where = "far_ground" if math.isfinite(length) else "step_top"
     ends_right = bool(final_cts) and all(s in (where, "step_edge") for _, s, _, _ in final_cts)
     if not sim.ok:

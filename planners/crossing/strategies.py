@@ -37,33 +37,90 @@ from .geometry import RobotGeometry
 class CrossingConfig:
     """Tunables of the crossing sequences and the side-view simulator."""
 
-    drive_speed: float = param(0.10, lo=0.01, hi=1.0, unit="m/s", source="our choice: slow, careful crossing "
-                               "speed (the paper's runs were operated by hand)", help="track speed while crossing")
-    flipper_rate: float = param(0.5236, lo=0.05, hi=3.0, unit="rad/s", source="our choice: 30 deg/s",
-                                help="flipper joint speed")
-    raise_angle: float = param(1.0472, lo=0.5, hi=1.6, unit="rad", source="our choice: 60 deg, front flipper "
-                               "tip above any step up to h_max while approaching", help="approach angle of the "
-                               "front flipper in step (a)")
-    press_angle: float = param(0.0349, lo=0.0, hi=0.2, unit="rad", source="our choice: 2 deg past contact",
-                               help="how far a flipper is lowered past contact when 'pressing down'")
-    rear_clearance: float = param(0.01, lo=0.0, hi=0.05, unit="m", source="our choice", help="height by which "
-                                  "the levelled rear wheel clears the step edge")
-    cog_clearance: float = param(0.10, lo=0.02, hi=0.3, unit="m", source="our choice", help="how far past the "
-                                 "vertical face the CoG is driven in 'until the CoG completely crosses'")
-    start_gap: float = param(0.70, lo=0.5, hi=3.0, unit="m", source="our choice", help="front axle to step "
-                             "face at t = 0")
-    end_margin: float = param(0.10, lo=0.02, hi=1.0, unit="m", source="our choice", help="how far the rear "
-                              "wheel ends past the edge")
+    drive_speed: float = param(
+        0.10,
+        lo=0.01,
+        hi=1.0,
+        unit="m/s",
+        source="our choice: slow, careful crossing speed (the paper's runs were operated by hand)",
+        help="track speed while crossing",
+    )
+    flipper_rate: float = param(
+        0.5236, lo=0.05, hi=3.0, unit="rad/s", source="our choice: 30 deg/s", help="flipper joint speed"
+    )
+    raise_angle: float = param(
+        1.0472,
+        lo=0.5,
+        hi=1.6,
+        unit="rad",
+        source="our choice: 60 deg, front flipper tip above any step up to h_max while approaching",
+        help="approach angle of the front flipper in step (a)",
+    )
+    press_angle: float = param(
+        0.0349,
+        lo=0.0,
+        hi=0.2,
+        unit="rad",
+        source="our choice: 2 deg past contact",
+        help="how far a flipper is lowered past contact when 'pressing down'",
+    )
+    rear_clearance: float = param(
+        0.01,
+        lo=0.0,
+        hi=0.05,
+        unit="m",
+        source="our choice",
+        help="height by which the levelled rear wheel clears the step edge",
+    )
+    cog_clearance: float = param(
+        0.10,
+        lo=0.02,
+        hi=0.3,
+        unit="m",
+        source="our choice",
+        help="how far past the vertical face the CoG is driven in 'until the CoG completely crosses'",
+    )
+    start_gap: float = param(
+        0.70, lo=0.5, hi=3.0, unit="m", source="our choice", help="front axle to step face at t = 0"
+    )
+    end_margin: float = param(
+        0.10, lo=0.02, hi=1.0, unit="m", source="our choice", help="how far the rear wheel ends past the edge"
+    )
     sample_rate: float = param(20.0, lo=5.0, hi=200.0, unit="Hz", source="our choice", help="timeline rate")
-    substeps: int = param(4, lo=1, hi=50, source="our choice: per timeline sample; keeps each quasi-static "
-                          "move below ~1.5 mm and ~0.4 deg", help="simulator steps per timeline sample")
-    contact_tol: float = param(0.002, lo=1e-4, hi=0.01, unit="m", source="our choice", help="gap below which "
-                               "a part counts as in contact")
-    jump_z: float = param(0.01, lo=0.002, hi=0.1, unit="m", source="our choice", help="base height change in "
-                          "one simulator step that counts as a jump (blocked by a face)")
-    jump_pitch: float = param(0.035, lo=0.005, hi=0.2, unit="rad", source="our choice: 2 deg", help="pitch "
-                              "change in one simulator step that counts as tipping")
-    min_phase: float = param(0.5, lo=0.05, hi=5.0, unit="s", source="our choice", help="shortest step duration")
+    substeps: int = param(
+        4,
+        lo=1,
+        hi=50,
+        source="our choice: per timeline sample; keeps each quasi-static move below ~1.5 mm and ~0.4 deg",
+        help="simulator steps per timeline sample",
+    )
+    contact_tol: float = param(
+        0.002,
+        lo=1e-4,
+        hi=0.01,
+        unit="m",
+        source="our choice",
+        help="gap below which a part counts as in contact",
+    )
+    jump_z: float = param(
+        0.01,
+        lo=0.002,
+        hi=0.1,
+        unit="m",
+        source="our choice",
+        help="base height change in one simulator step that counts as a jump (blocked by a face)",
+    )
+    jump_pitch: float = param(
+        0.035,
+        lo=0.005,
+        hi=0.2,
+        unit="rad",
+        source="our choice: 2 deg",
+        help="pitch change in one simulator step that counts as tipping",
+    )
+    min_phase: float = param(
+        0.5, lo=0.05, hi=5.0, unit="s", source="our choice", help="shortest step duration"
+    )
 
 
 @dataclass(frozen=True)
@@ -99,42 +156,42 @@ class Scene:
 STRATEGY_1_TEXT = {
     "a": "The robot halts its forward movement at an appropriate distance from the vertical face of the obstacle.",
     "b": "Lower the front flipper until its end rests on the edge of the convex surface, simultaneously pressing "
-         "down the rear flipper to maintain ground contact.",
+    "down the rear flipper to maintain ground contact.",
     "c": "Further lower the front flipper to elevate the robot until the lower edge of the front flipper's track "
-         "is level.",
+    "is level.",
     "d": "Proceed by advancing until the robot's front wheels are positioned on the edge of the convex surface, "
-         "then stop.",
+    "then stop.",
     "e": "Lower the front flipper to maintain contact with the ground, reducing the risk of the robot tipping as "
-         "its center of gravity crosses the vertical face of the convex surface.",
+    "its center of gravity crosses the vertical face of the convex surface.",
     "f": "Continue moving forward until the robot's center of gravity completely crosses the convex surface and "
-         "then stop.",
+    "then stop.",
     "g": "Raise the front flipper to level the robot, ensuring full ground contact with its tracks while pressing "
-         "down the rear flipper.",
+    "down the rear flipper.",
     "h": "Finally, continue forward motion until no longer suspended, retracting both front and rear flippers to "
-         "complete the obstacle-crossing action.",
+    "complete the obstacle-crossing action.",
 }
 STRATEGY_2_TEXT = {
     "a": "The robot halts its forward movement at an appropriate distance from the vertical face of the convex "
-         "surface.",
+    "surface.",
     "b": "Lower the front flipper until its end rests on the edge of the convex surface, while simultaneously "
-         "lowering the rear flipper to maintain ground contact.",
+    "lowering the rear flipper to maintain ground contact.",
     "c": "Continue lowering the front flipper to lift the robot until the lower edge of the front flipper's track "
-         "is level with the robot.",
+    "is level with the robot.",
     "d": "Lower the rear flipper to further lift the robot, ensuring it remains perpendicular to the ground, "
-         "achieving a greater obstacle-crossing height.",
+    "achieving a greater obstacle-crossing height.",
     "e": "The robot then advances until its front wheels are on the edge of the convex obstacle, then stops.",
     "f": "Lower the front flipper to maintain contact with the ground, minimizing the risk of the robot tipping "
-         "as its center of gravity crosses the vertical face of the convex surface.",
+    "as its center of gravity crosses the vertical face of the convex surface.",
     "g": "Continue forward until the robot's center of gravity completely crosses the convex surface, then stop.",
     "h": "Lift the front flipper to level the robot, ensuring full ground contact with its tracks.",
     "i": "Finally, continue forward while retracting both front and rear flippers to complete the "
-         "obstacle-crossing action.",
+    "obstacle-crossing action.",
 }
 DESCENT_TEXT = {
     "D1": "(ours) Drive on until the front wheel is past the far edge, the main tracks resting on the edge.",
     "D2": "(ours) Lower the front flipper until its tip presses on the lower ground.",
     "D3": "(ours) Drive on, the front flipper carrying the front, until the centre of gravity is past the far "
-          "edge and the rear wheel reaches it.",
+    "edge and the rear wheel reaches it.",
     "D4": "(ours) Press the rear flipper down onto the step top behind the rear wheel.",
     "D5": "(ours) Drive on until the rear wheel is past the far edge, the rear flipper carrying the rear.",
     "D6": "(ours) Raise the front flipper and lower the rear one together, lowering the body level by a third.",
@@ -175,10 +232,18 @@ def _pitch_on_edge(h: float, rear: float, g: RobotGeometry) -> float:
     return (lo + hi) / 2
 
 
-def _duration(cfg: CrossingConfig, drive: float, d_front: float, d_rear: float,
-              drive_window: tuple[float, float], flipper_window: tuple[float, float]) -> float:
+def _duration(
+    cfg: CrossingConfig,
+    drive: float,
+    d_front: float,
+    d_rear: float,
+    drive_window: tuple[float, float],
+    flipper_window: tuple[float, float],
+) -> float:
     t_drive = abs(drive) / cfg.drive_speed / max(1e-9, drive_window[1] - drive_window[0])
-    t_flip = max(abs(d_front), abs(d_rear)) / cfg.flipper_rate / max(1e-9, flipper_window[1] - flipper_window[0])
+    t_flip = (
+        max(abs(d_front), abs(d_rear)) / cfg.flipper_rate / max(1e-9, flipper_window[1] - flipper_window[0])
+    )
     t = max(cfg.min_phase, t_drive, t_flip)
     return math.ceil(t * cfg.sample_rate - 1e-9) / cfg.sample_rate  # whole timeline samples
 
@@ -192,21 +257,44 @@ class _Builder:
         self.x = 0.0
         self.steps: list[Step] = []
 
-    def add(self, label: str, *, front: float | None = None, rear: float | None = None, to_x: float | None = None,
-            drive_window: tuple[float, float] = (0.0, 1.0), flipper_window: tuple[float, float] = (0.0, 1.0),
-            front_contact: bool = False, rear_contact: bool = False) -> None:
+    def add(
+        self,
+        label: str,
+        *,
+        front: float | None = None,
+        rear: float | None = None,
+        to_x: float | None = None,
+        drive_window: tuple[float, float] = (0.0, 1.0),
+        flipper_window: tuple[float, float] = (0.0, 1.0),
+        front_contact: bool = False,
+        rear_contact: bool = False,
+    ) -> None:
         f = self.front if front is None else front
         r = self.rear if rear is None else rear
         for name, v in (("front", f), ("rear", r)):
             if not self.g.flipper_lower <= v <= self.g.flipper_upper:
-                raise ValueError(f"step {label}: {name} flipper target {math.degrees(v):.1f} deg is outside "
-                                 "the joint limits")
+                raise ValueError(
+                    f"step {label}: {name} flipper target {math.degrees(v):.1f} deg is outside "
+                    "the joint limits"
+                )
         drive = 0.0 if to_x is None else max(0.0, to_x - self.x)
         df = 0.0 if front_contact else f - self.front
         dr = 0.0 if rear_contact else r - self.rear
         dur = _duration(self.cfg, drive, df, dr, drive_window, flipper_window)
-        self.steps.append(Step(label, self.texts[label], f, r, drive, dur, drive_window, flipper_window,
-                               front_contact, rear_contact))
+        self.steps.append(
+            Step(
+                label,
+                self.texts[label],
+                f,
+                r,
+                drive,
+                dur,
+                drive_window,
+                flipper_window,
+                front_contact,
+                rear_contact,
+            )
+        )
         self.front = self.front if front_contact else f
         self.rear = self.rear if rear_contact else r
         self.x += drive
@@ -223,8 +311,9 @@ def _retract_window(b: _Builder, x_end: float, x_edge: float) -> tuple[float, fl
     return (lo, min(max(hi, lo + 0.05), 1.0))
 
 
-def strategy_steps(strategy: str, scene: Scene, g: RobotGeometry, cfg: CrossingConfig | None = None
-                   ) -> tuple[Step, ...]:
+def strategy_steps(
+    strategy: str, scene: Scene, g: RobotGeometry, cfg: CrossingConfig | None = None
+) -> tuple[Step, ...]:
     """The steps of ``strategy`` ("strategy-1" or "strategy-2") for `scene`, ending on top of the step, followed
     by the descent D1-D7 when the step top has a finite length."""
     cfg = cfg or CrossingConfig()
@@ -249,7 +338,9 @@ def strategy_steps(strategy: str, scene: Scene, g: RobotGeometry, cfg: CrossingC
         b.add("c", front=front_c)
         b.add("d", to_x=xs - (L / 2) * math.cos(theta_c))
         b.add("e", front=front_c - cfg.press_angle)
-        b.add("f", to_x=x_cog_past, front=g.flipper_lower, front_contact=True, rear=rear_lvl, rear_contact=True)
+        b.add(
+            "f", to_x=x_cog_past, front=g.flipper_lower, front_contact=True, rear=rear_lvl, rear_contact=True
+        )
         b.add("g", front=home, rear=rear_lvl)
         b.add("h", front=home, rear=home, to_x=x_on_top, flipper_window=_retract_window(b, x_on_top, xs))
     elif strategy == "strategy-2":
@@ -319,8 +410,11 @@ def _add_descent(b: _Builder, scene: Scene) -> None:
     b.add("D5", to_x=x_ra + L / 2)
     for label, k in (("D6", 1), ("D7", 2), ("D8", 3)):
         H = h + r - k * h / 3
-        b.add(label, front=front_at(H) - (cfg.press_angle if k < 3 else 0.0),
-              rear=_rear_support_angle(g, scene, x_ra, H) - (cfg.press_angle if k < 3 else 0.0))
+        b.add(
+            label,
+            front=front_at(H) - (cfg.press_angle if k < 3 else 0.0),
+            rear=_rear_support_angle(g, scene, x_ra, H) - (cfg.press_angle if k < 3 else 0.0),
+        )
     rear_clear = b.rear
     ra0 = b.x - L / 2
     start = (xe + rt + 0.03 + lf * math.cos(rear_clear) - ra0) / 0.5
