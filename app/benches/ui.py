@@ -1,0 +1,168 @@
+"""`trenchnav bench ui`: the dashboard's responsiveness, measured on a live server (no browser needed).
+
+1. Edit to both paths redrawn: toggle a cell through `AppState.apply_tool` (what a click does) and wait until
+   the dashboard has re-planned with traditional and improved A* and redrawn both paths and the table, on
+   map2 (target < 100 ms) and on a 256x256 MovingAI map (target < 500 ms). The time includes the
+   debounce, the grid recolouring, both searches and the scene updates.
+2. Playback: both fused runs on map2 played at 1x for `--seconds` (60 by default) by the 30 fps playback
+   thread; counts frames that started more than one period late and the median frame cost.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import socket
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+NAME = "ui"
+HELP = "Dashboard latency: edit-to-paths-redrawn on map2 and a 256x256 map; 60 s of 30 fps playback."
+
+BOSTON = Path("/work/shared/data/movingai/Boston_0_256.map")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--edits", type=int, default=30, help="edits per map (default 30)")
+    p.add_argument("--seconds", type=float, default=60.0, help="playback duration in seconds (default 60)")
+    p.add_argument("--big-map", type=Path, default=BOSTON, help="the 256x256 map (default Boston_0_256)")
+    p.add_argument("--json", action="store_true")
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def edit_latency(gm, edits: int, seed: int = 0) -> list[float]:
+    from app.dashboard.server import create_dashboard
+    from app.dashboard.state import Tool
+    from planners.grid import Cell
+
+    server, dash = create_dashboard(gm, port=_free_port())
+    try:
+        drawn = threading.Event()
+        target = {"v": -1}
+
+        def on_drawn(version: int) -> None:
+            if version >= target["v"]:
+                drawn.set()
+
+        dash.on_paths_drawn(on_drawn)
+        dash.worker.wait_idle(120)  # the first plan (JIT compile) is not an edit
+        rng = np.random.default_rng(seed)
+        st = dash.state
+        free = np.argwhere(st.gm.cells == Cell.FREE)
+        out = []
+        for k in range(edits + 2):
+            y, x = free[rng.integers(len(free))]
+            if (x, y) in (st.gm.start, st.gm.goal):
+                continue
+            drawn.clear()
+            t0 = time.perf_counter()
+            res = st.apply_tool(Tool.OBSTACLE, (int(x), int(y)))
+            target["v"] = st.version
+            if not res.changed:
+                continue
+            if not drawn.wait(30):
+                raise RuntimeError("the dashboard did not redraw within 30 s")
+            if k >= 2:  # two warm-up edits
+                out.append((time.perf_counter() - t0) * 1e3)
+            st.undo()  # keep the map as it was (its own redraw is awaited, not timed)
+            drawn.clear()
+            target["v"] = st.version
+            drawn.wait(30)
+        return out
+    finally:
+        dash.close()
+        server.stop()
+
+
+def playback(gm, seconds: float) -> dict[str, float]:
+    from app.dashboard.playback_view import FPS
+    from app.dashboard.server import create_dashboard
+
+    server, dash = create_dashboard(gm, port=_free_port())
+    try:
+        pb = dash.playback
+        pb.run()
+        end = time.monotonic() + 120
+        while not pb.episodes and time.monotonic() < end:
+            time.sleep(0.05)
+        if not pb.episodes:
+            raise RuntimeError("the fused simulations did not finish")
+        with pb._lock:
+            pb.clock.pause()
+            pb.clock.seek(0.0)
+            pb.clock.speed = 1.0
+            pb.clock.duration = max(pb.clock.duration, seconds)
+            pb.frame_times_ms.clear()
+            pb.late_frames = 0
+            pb.clock.play()
+        time.sleep(seconds)
+        with pb._lock:
+            pb.clock.pause()
+            frames = list(pb.frame_times_ms)
+            late = pb.late_frames
+        return {
+            "seconds": seconds,
+            "frames": len(frames),
+            "expected_frames": seconds * FPS,
+            "late_frames": late,
+            "median_frame_ms": float(np.median(frames)) if frames else float("nan"),
+            "p99_frame_ms": float(np.percentile(frames, 99)) if frames else float("nan"),
+            "budget_ms": 1000.0 / FPS,
+        }
+    finally:
+        dash.close()
+        server.stop()
+
+
+def run(args: argparse.Namespace) -> int:
+    from app.dashboard.state import MAPS_DIR
+    from planners import io
+
+    rows = []
+    for label, path, target in (
+        ("map2", MAPS_DIR / "map2.yaml", 100.0),
+        (args.big_map.stem, args.big_map, 500.0),
+    ):
+        gm = io.load_map(path)
+        lat = edit_latency(gm, args.edits)
+        med = float(np.median(lat))
+        rows.append(
+            {
+                "map": label,
+                "size": f"{gm.width}x{gm.height}",
+                "edits": len(lat),
+                "median_ms": med,
+                "p90_ms": float(np.percentile(lat, 90)),
+                "target_ms": target,
+                "median/target": med / target,
+            }
+        )
+    pb = playback(io.load_map(MAPS_DIR / "map2.yaml"), args.seconds)
+    if args.json:
+        print(json.dumps({"edit_to_redraw": rows, "playback": pb}, indent=2))
+        return 0
+    print("Edit -> both paths redrawn (toggle one cell; includes the debounce)")
+    print(f"{'map':<16}{'size':>9}{'edits':>7}{'median ms':>11}{'p90 ms':>9}{'target':>8}{'med/target':>12}")
+    for r in rows:
+        print(
+            f"{r['map']:<16}{r['size']:>9}{r['edits']:>7}{r['median_ms']:>11.1f}{r['p90_ms']:>9.1f}"
+            f"{r['target_ms']:>8.0f}{r['median/target']:>12.2f}"
+        )
+    print()
+    print(f"Playback of both fused runs on map2 at 1x, {pb['seconds']:.0f} s at 30 fps")
+    print(
+        f"  frames drawn {pb['frames']} of {pb['expected_frames']:.0f} expected; late frames {pb['late_frames']}"
+    )
+    print(
+        f"  frame cost median {pb['median_frame_ms']:.2f} ms, p99 {pb['p99_frame_ms']:.2f} ms "
+        f"(budget {pb['budget_ms']:.1f} ms; median/budget {pb['median_frame_ms'] / pb['budget_ms']:.2f})"
+    )
+    return 0
