@@ -31,6 +31,7 @@ a tolerance; their x extent is the support span.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -364,7 +365,9 @@ def _energy_kernel(dims, pa, pb, pc, x_cog, pitches, front, rear, e_out, x_out, 
         e_out[k] = z + cgx * s + cgz * c
 
 
+@functools.lru_cache(maxsize=64)
 def _kernel_args(g: RobotGeometry, scene: Scene):
+    """Packed inputs of the kernels (memoised: geometry and scene are frozen)."""
     dims = np.array(
         [g.main_axle_distance, g.wheel_radius, g.flipper_tip_radius, g.flipper_length, g.cog_x, g.cog_z]
     )
@@ -404,7 +407,8 @@ def _energy(g: RobotGeometry, scene: Scene, x_cog: float, pitch: np.ndarray, fro
     return e, x, z
 
 
-def _descend(values: np.ndarray, i: int) -> int:
+@numba.njit(cache=True)
+def _descend(values, i):
     """Index of the local minimum reached by walking downhill from index i."""
     n = len(values)
     while True:
@@ -418,6 +422,37 @@ def _descend(values: np.ndarray, i: int) -> int:
         i = best
 
 
+@numba.njit(cache=True)
+def _settle_kernel(dims, pa, pb, pc, x_cog, front, rear, pitch0, max_travel):
+    """The downhill walk of `settle`, compiled: grids of 31, 21 and 11 pitches of half-width 1.5, 0.1 and
+    0.005 degrees, each re-centred until the minimum lies inside it."""
+    p = pitch0
+    travel = 0.0
+    halves = (math.radians(1.5), math.radians(0.1), math.radians(0.005))
+    sizes = (31, 21, 11)
+    for level in range(3):
+        half, n = halves[level], sizes[level]
+        grid = np.empty(n)
+        e = np.empty(n)
+        xs = np.empty(n)
+        zs = np.empty(n)
+        while True:
+            for k in range(n):
+                grid[k] = p - half + 2 * half * k / (n - 1)
+            _energy_kernel(dims, pa, pb, pc, x_cog, grid, front, rear, e, xs, zs)
+            i = _descend(e, n // 2)
+            travel += abs(grid[i] - p)
+            p = grid[i]
+            if (0 < i < n - 1) or travel > max_travel:
+                break
+        if travel > max_travel:
+            break
+    one = np.array([p])
+    e1, x1, z1 = np.empty(1), np.empty(1), np.empty(1)
+    _energy_kernel(dims, pa, pb, pc, x_cog, one, front, rear, e1, x1, z1)
+    return p, x1[0], z1[0], travel
+
+
 def settle(
     g: RobotGeometry,
     scene: Scene,
@@ -429,24 +464,13 @@ def settle(
 ) -> tuple[float, float, float, float]:
     """Resting pose continuous with pitch0, the CoG at horizontal position x_cog: (pitch, x, z, pitch travel).
 
-    A coarse-to-fine downhill walk in pitch from pitch0 to the nearest local minimum of the CoG height.
+    A coarse-to-fine downhill walk in pitch from pitch0 to the nearest local minimum of the CoG height
+    (compiled; `_energy` gives the same CoG height for any array of pitches).
     """
-    p = pitch0
-    travel = 0.0
-    for half, n in ((math.radians(1.5), 31), (math.radians(0.1), 21), (math.radians(0.005), 11)):
-        while True:
-            grid = p + np.linspace(-half, half, n)
-            e, _, _ = _energy(g, scene, x_cog, grid, front, rear)
-            i = _descend(e, n // 2)
-            p_new = float(grid[i])
-            travel += abs(p_new - p)
-            p = p_new
-            if 0 < i < n - 1 or travel > max_travel:
-                break
-        if travel > max_travel:
-            break
-    _, x, z = _energy(g, scene, x_cog, np.array([p]), front, rear)
-    return p, float(x[0]), float(z[0]), travel
+    p, x, z, travel = _settle_kernel(
+        *_kernel_args(g, scene), float(x_cog), float(front), float(rear), float(pitch0), float(max_travel)
+    )
+    return float(p), float(x), float(z), float(travel)
 
 
 def simulate(
