@@ -5,6 +5,7 @@ Screenshots go to artifacts/browser/ (gitignored)."""
 
 from __future__ import annotations
 
+import contextlib
 import math
 import shutil
 import socket
@@ -93,8 +94,11 @@ class Live:
                 time.sleep(0.05)
         assert client is not None, "the page connected no websocket client"
         wait_for(lambda: client.camera is not None and client.camera.aspect > 0)
-        # Close the "software WebGL" notification, which may cover the map.
+        # Close the "software WebGL" notification, which covers the top-left of the map.
         time.sleep(0.3)
+        for btn in page.locator(".mantine-Notification-closeButton").all():
+            with contextlib.suppress(Exception):
+                btn.click(timeout=2000)
         return page, client
 
     def idle(self) -> None:

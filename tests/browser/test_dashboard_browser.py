@@ -155,3 +155,47 @@ def test_setting_a_parameter_replans(live, browser):
     after = live.dash.outcome.results["improved"].metrics
     assert after["turns"] >= before["turns"] and after != before
     page.close()
+
+
+def test_crossing_animation_plays_and_the_joint_state_advances(live, browser):
+    page, _ = live.open(browser)
+    open_tab(page, "Crossing")
+    cr = live.dash.crossing
+    live.wait_for(
+        lambda: cr.data is not None and cr.data.get("result") is not None,
+        timeout=60,
+        what="the crossing simulation",
+    )
+    state = page.get_by_text("rear point z", exact=False).first
+    state.wait_for()
+    before = state.inner_text()
+    page.get_by_role("button", name="Play", exact=True).last.click()
+    live.wait_for(lambda: cr.clock.t > 5.0, timeout=30, what="the crossing clock to advance")
+    live.wait_for(lambda: state.inner_text() != before, what="the joint state shown to change")
+    after = state.inner_text()
+    t_before = float(re.search(r"t = ([\d.]+) s", before).group(1))
+    t_after = float(re.search(r"t = ([\d.]+) s", after).group(1))
+    assert t_after > t_before
+    # The simulated flipper angles change over the sequence (phase (b) lowers the front flipper).
+    tl = cr.data["result"].timeline
+    assert np.ptp(tl.front) > 0.1
+    assert page.get_by_text("Pitch against time (Fig. 11)").first.is_visible()
+    path = live.shot(page, "crossing")
+    shutil.copy(path, live.repo / "docs" / "screenshots" / "crossing.png")
+    page.close()
+
+
+def test_playback_runs_both_fused_simulations(live, browser):
+    page, _ = live.open(browser)
+    open_tab(page, "Playback")
+    pb = live.dash.playback
+    page.get_by_text("Run both simulations", exact=True).click()
+    live.wait_for(lambda: len(pb.episodes) == 2, timeout=120, what="both fused simulations")
+    page.locator("#table4").wait_for(timeout=10_000)
+    t = page.locator("#table4").inner_text()
+    assert "Improved A* and traditional DWA" in t and "Improved A* and improved DWA" in t
+    assert "Percentage reduction in path length" in t
+    live.wait_for(lambda: pb.clock.t > 2.0, timeout=30, what="playback to advance")
+    assert page.get_by_text("Last runs", exact=False).first.is_visible()
+    live.shot(page, "playback")
+    page.close()
