@@ -32,7 +32,7 @@ from .base import PlanResult, register
 from .grid import GridMap
 from .params import param
 from .planning_grid import planning_grid
-from .search_kernel import run_search
+from .search_kernel import ensure_compiled, run_search
 from .smoothing import smooth
 
 
@@ -73,15 +73,16 @@ class ImprovedConfig:
         help="P below this: 7×7 neighbourhood",
     )
     p_floor: float = param(
-        0.10,
+        0.50,
         lo=1e-6,
         hi=1.0,
         step=0.01,
-        source="our choice: caps the Eq. 3 weight at 1 − ln 0.1 ≈ 3.3 (docs/global_planning.md)",
+        source="our choice: caps the Eq. 3 weight at 1 − ln 0.5 ≈ 1.69; lower floors (greedier) "
+        "cost path quality in the sweep (docs/global_planning.md)",
         help="floor of P in Eq. 3",
     )
     repulsion_gain: float = param(
-        1.0,
+        0.3,
         lo=0.0,
         hi=100.0,
         step=0.1,
@@ -107,10 +108,25 @@ class ImprovedConfig:
         source="our choice: 0 = off (the any-angle optimum); set it for a safety margin",
         help="smoothed segments keep this distance from obstacle boundaries",
     )
+    any_angle: bool = param(
+        False,
+        source="beyond the paper: Theta*-style parent links during the search",
+        help="a child node may link to its grandparent when it sees it",
+    )
     optimal_prune: bool = param(
         True,
         source="beyond the paper: shortest visible chain instead of greedy",
         help="choose the shortest chain of visible key points",
+    )
+    corridor: int = param(
+        5,
+        lo=0,
+        hi=20,
+        unit="cells",
+        source="beyond the paper: measured sweep, 5 cells brings the worst case within 2% "
+        "(docs/global_planning.md)",
+        help="exact shortest path through obstacle corners within this many cells of "
+        "the smoothed path (0 = off; only with clearance 0)",
     )
     refine_passes: int = param(
         2,
@@ -153,6 +169,7 @@ class ImprovedAStar:
 
     def plan(self, gm: GridMap, start=None, goal=None) -> PlanResult:
         c = self.config
+        ensure_compiled()
         t0 = time.perf_counter()
         pg = planning_grid(gm, start, goal)
         extra = pg.extra
@@ -171,6 +188,7 @@ class ImprovedAStar:
             th2=c.sparse_threshold,
             th3=c.open_threshold,
             jump_block=pg.blocked | pg.passable_steps,
+            any_angle=c.any_angle,
         )
         if found and c.smoothing:
             path = smooth(
@@ -179,6 +197,7 @@ class ImprovedAStar:
                 clearance=c.clearance,
                 use_optimal_prune=c.optimal_prune,
                 refine_passes=c.refine_passes,
+                corridor=c.corridor,
             )
         else:
             path = cells.astype(float)

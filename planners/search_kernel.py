@@ -30,6 +30,8 @@ import math
 import numpy as np
 from numba import njit
 
+from .geometry import segment_clearance
+
 HEUR_EUCLIDEAN, HEUR_MANHATTAN, HEUR_CHEBYSHEV, HEUR_OCTILE, HEUR_ZERO = 0, 1, 2, 3, 4
 HEURISTICS = {
     "euclidean": HEUR_EUCLIDEAN,
@@ -143,6 +145,8 @@ def search(
     ring_ptr,  # ring move m touches offsets ring_off[ring_ptr[m]:ring_ptr[m+1]]
     ring_offx,
     ring_offy,
+    any_angle,  # Theta*-style: a child may link to its grandparent when it sees it (no touching)
+    blocked2d,  # bool [H, W]: the same mask as `blocked`, for that line-of-sight test
     parent,  # int64 [H*W] out
     gcost,  # float64 [H*W] out
     closed,  # uint8 [H*W] out (expanded mask)
@@ -253,9 +257,20 @@ def search(
             if closed[nb] == 1:
                 continue
             ng = g_node + step + extra[nb]
+            via = node
+            if any_angle:
+                pp = parent[node]
+                if pp != -1:
+                    px = pp % W
+                    py = pp // W
+                    if segment_clearance(blocked2d, float(px), float(py), float(nx), float(ny), 1e-6) > 1e-9:
+                        ng2 = gcost[pp] + math.sqrt((nx - px) ** 2 + (ny - py) ** 2) + extra[nb]
+                        if ng2 <= ng:
+                            ng = ng2
+                            via = pp
             if ng < gcost[nb]:
                 gcost[nb] = ng
-                parent[nb] = node
+                parent[nb] = via
                 w = 1.0
                 if use_p_weight:
                     w, _ = _p_weight(sat, W, nx, ny, gx, gy, p_floor)
@@ -394,6 +409,7 @@ def run_search(
     th2: float = 0.0,
     th3: float = 0.0,
     jump_block: np.ndarray | None = None,
+    any_angle: bool = False,
 ):
     """Run the kernel on a blocked mask ([H, W] bool, indexed [y, x]). Returns
     (found, cells (m, 2) int [x, y], cost, expanded, generated, closed mask [H, W] bool)."""
@@ -426,6 +442,8 @@ def run_search(
         th2,
         th3,
         *ring,
+        any_angle,
+        np.ascontiguousarray(blocked, dtype=np.bool_),
         parent,
         gcost,
         closed,
@@ -438,3 +456,36 @@ def run_search(
         cells = np.zeros((0, 2), np.int64)
         cost = float("inf")
     return found, cells, cost, int(expanded), int(generated), closed.reshape(H, W).astype(bool)
+
+
+_COMPILED = False
+
+
+def ensure_compiled() -> None:
+    """Compile (or load from numba's cache) every kernel variant once, so planners' `time_ms` measures the
+    search and not the JIT. Cheap after the first call in a process; the dashboard runs it in a thread."""
+    global _COMPILED
+    if _COMPILED:
+        return
+    from .geometry import los_clear, los_exact, path_clearance
+
+    b = np.zeros((4, 4), bool)
+    b[1, 1] = True
+    for adaptive in (False, True):
+        run_search(
+            b,
+            (0, 0),
+            (3, 3),
+            heuristic="euclidean",
+            corner_nocut=True,
+            extra=np.zeros((4, 4)),
+            use_p_weight=adaptive,
+            p_floor=0.1,
+            adaptive=adaptive,
+            th2=0.5,
+            th3=0.1,
+        )
+    los_exact(b, 0.0, 0.0, 3.0, 3.0)
+    los_clear(b, 0.0, 0.0, 3.0, 3.0, 0.0)
+    path_clearance(b, np.array([[0.0, 0.0], [3.0, 3.0]]))
+    _COMPILED = True

@@ -10,6 +10,11 @@
 4. (beyond the paper, `refine_passes`) each interior vertex slides, within the cells around it, to the point
    that most shortens its two segments while both stay visible — this moves the path off cell centres,
    towards the taut any-angle path.
+5. (beyond the paper, `corridor`) the exact Euclidean shortest path inside a corridor of `corridor` cells
+   around the path: A* over the visibility graph of the start, the goal and the convex obstacle corners in
+   the corridor. It can step around a small obstacle on its other side, which pruning never can; the result
+   is kept only when it is shorter. (Convex corners are where exactly one of the four touching cells is an
+   obstacle: the only corners a shortest path can bend at.)
 
 Every step only ever replaces a sub-path by a visible shortcut, so smoothing never lengthens a path and never
 adds a collision (both are property-tested).
@@ -20,6 +25,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 from .geometry import los_clear, los_exact
 
@@ -101,46 +107,173 @@ def optimal_prune(pts: np.ndarray, visible: Visibility) -> np.ndarray:
     return pts[chain[::-1]]
 
 
-def refine(pts: np.ndarray, visible: Visibility, passes: int = 2, step: float = 0.5) -> np.ndarray:
-    """Slide interior vertices to shorten the path while keeping both adjacent segments visible.
+@njit(cache=True)
+def _visible(blocked, ax, ay, bx, by, clearance, graze) -> bool:
+    if graze and clearance == 0.0:
+        return los_exact(blocked, ax, ay, bx, by)
+    return los_clear(blocked, ax, ay, bx, by, clearance)
 
-    For each interior vertex v between a and b, try candidate positions on a shrinking square lattice around
-    v; accept the best that shortens |a-v| + |v-b| and keeps a-v and v-b visible. Then drop vertices made
-    redundant (a sees b directly)."""
-    p = np.array(pts, dtype=np.float64)
-    if len(p) <= 2:
-        return p
+
+@njit(cache=True)
+def _refine_kernel(p, blocked, clearance, graze, passes, step):
+    n = p.shape[0]
+    keep = np.ones(n, np.bool_)
     for _ in range(passes):
         changed = False
-        i = 1
-        while i < len(p) - 1:
-            a, v, b = p[i - 1], p[i], p[i + 1]
-            if visible(a, b):
-                p = np.delete(p, i, axis=0)
+        idx = np.nonzero(keep)[0]
+        for k in range(1, idx.shape[0] - 1):
+            i = idx[k]
+            # neighbours among the kept vertices
+            a = -1
+            for j in range(i - 1, -1, -1):
+                if keep[j]:
+                    a = j
+                    break
+            b = -1
+            for j in range(i + 1, n):
+                if keep[j]:
+                    b = j
+                    break
+            ax, ay = p[a, 0], p[a, 1]
+            bx, by = p[b, 0], p[b, 1]
+            if _visible(blocked, ax, ay, bx, by, clearance, graze):
+                keep[i] = False
                 changed = True
                 continue
-            best = v
-            best_len = math.dist(a, v) + math.dist(v, b)
+            vx, vy = p[i, 0], p[i, 1]
+            best_len = math.hypot(vx - ax, vy - ay) + math.hypot(bx - vx, by - vy)
             h = step
+            moved = False
             while h > 1.0 / 64:
                 improved = False
                 for ox in (-h, 0.0, h):
                     for oy in (-h, 0.0, h):
                         if ox == 0.0 and oy == 0.0:
                             continue
-                        c = best + np.array([ox, oy])
-                        L = math.dist(a, c) + math.dist(c, b)
-                        if best_len - 1e-9 > L and visible(a, c) and visible(c, b):
-                            best, best_len, improved = c, L, True
-                if not improved:
+                        cx = vx + ox
+                        cy = vy + oy
+                        L = math.hypot(cx - ax, cy - ay) + math.hypot(bx - cx, by - cy)
+                        if (
+                            best_len - 1e-9 > L
+                            and _visible(blocked, ax, ay, cx, cy, clearance, graze)
+                            and _visible(blocked, cx, cy, bx, by, clearance, graze)
+                        ):
+                            best_len = L
+                            nvx, nvy = cx, cy
+                            improved = True
+                if improved:
+                    vx, vy = nvx, nvy
+                    moved = True
+                else:
                     h /= 2.0
-            if best is not v:
-                p[i] = best
+            if moved:
+                p[i, 0] = vx
+                p[i, 1] = vy
                 changed = True
-            i += 1
         if not changed:
             break
-    return p
+    return p[keep]
+
+
+def refine(pts: np.ndarray, visible: Visibility, passes: int = 2, step: float = 0.5) -> np.ndarray:
+    """Slide interior vertices to shorten the path while keeping both adjacent segments visible.
+
+    For each interior vertex v between a and b: if a sees b, drop v; otherwise try the 8 positions at
+    distance `step` around v (a compass search whose step halves down to 1/64 cell), accepting any that
+    shortens |a-v| + |v-b| while a-v and v-b stay visible. Numba-compiled: this is the costly step."""
+    p = np.array(pts, dtype=np.float64)
+    if len(p) <= 2:
+        return p
+    return _refine_kernel(p, visible.blocked, visible.clearance, visible.graze, passes, step)
+
+
+@njit(cache=True)
+def _corridor_astar(blocked, pts):
+    """A* over the visibility graph of `pts` (row 0 = start, row 1 = goal), edges tested lazily with the
+    exact line-of-sight rule. Returns the vertex indices of the shortest path, or an empty array."""
+    n = pts.shape[0]
+    g = np.full(n, np.inf)
+    parent = np.full(n, -1, np.int64)
+    done = np.zeros(n, np.bool_)
+    g[0] = 0.0
+    gx, gy = pts[1, 0], pts[1, 1]
+    while True:
+        # linear-scan open list: n is a few hundred at most
+        best = -1
+        bf = np.inf
+        for i in range(n):
+            if not done[i] and g[i] < np.inf:
+                f = g[i] + math.hypot(pts[i, 0] - gx, pts[i, 1] - gy)
+                if f < bf:
+                    bf = f
+                    best = i
+        if best == -1:
+            return np.zeros(0, np.int64)
+        done[best] = True
+        if best == 1:
+            break
+        bx, by = pts[best, 0], pts[best, 1]
+        for j in range(n):
+            if done[j]:
+                continue
+            nd = g[best] + math.hypot(pts[j, 0] - bx, pts[j, 1] - by)
+            if nd < g[j] and los_exact(blocked, bx, by, pts[j, 0], pts[j, 1]):
+                g[j] = nd
+                parent[j] = best
+    k = 0
+    cur = 1
+    while cur != -1:
+        k += 1
+        cur = parent[cur]
+    out = np.empty(k, np.int64)
+    cur = 1
+    for i in range(k - 1, -1, -1):
+        out[i] = cur
+        cur = parent[cur]
+    return out
+
+
+#: Above this many corners in the corridor the corridor stage is skipped (its cost is O(corners²)).
+CORRIDOR_MAX_CORNERS = 600
+
+
+def corridor_shortest(path: np.ndarray, blocked: np.ndarray, radius: int) -> np.ndarray:
+    """Stage 5: the shortest path through the convex corners within `radius` cells of `path`."""
+    from scipy.ndimage import binary_dilation
+
+    H, W = blocked.shape
+    p = np.asarray(path, dtype=np.float64)
+    if len(p) < 2 or radius <= 0:
+        return p
+    mask = np.zeros((H, W), bool)
+    for (x0, y0), (x1, y1) in zip(p[:-1], p[1:]):
+        n = int(max(abs(x1 - x0), abs(y1 - y0)) * 2) + 2
+        t = np.linspace(0.0, 1.0, n)
+        xs = np.clip(np.rint(x0 + t * (x1 - x0)).astype(int), 0, W - 1)
+        ys = np.clip(np.rint(y0 + t * (y1 - y0)).astype(int), 0, H - 1)
+        mask[ys, xs] = True
+    mask = binary_dilation(mask, structure=np.ones((2 * radius + 1, 2 * radius + 1), bool))
+    pad = np.pad(blocked, 1, constant_values=False).astype(np.int8)
+    # count[j, i] = obstacle cells around the corner (i - 0.5, j - 0.5), for i in 0..W, j in 0..H
+    count = pad[:-1, :-1] + pad[1:, :-1] + pad[:-1, 1:] + pad[1:, 1:]
+    cy, cx = np.nonzero(count == 1)
+    inside = (
+        mask[np.clip(cy, 0, H - 1), np.clip(cx, 0, W - 1)]
+        | mask[np.clip(cy - 1, 0, H - 1), np.clip(cx - 1, 0, W - 1)]
+    )
+    corners = np.stack([cx[inside] - 0.5, cy[inside] - 0.5], axis=1)
+    if len(corners) > CORRIDOR_MAX_CORNERS:
+        return p
+    pts = np.vstack([p[:1], p[-1:], corners])
+    idx = _corridor_astar(np.ascontiguousarray(blocked, dtype=np.bool_), pts)
+    if len(idx) == 0:
+        return p
+    q = pts[idx]
+    return q if _length(q) < _length(p) - 1e-9 else p
+
+
+def _length(p: np.ndarray) -> float:
+    return float(np.hypot(*np.diff(p, axis=0).T).sum()) if len(p) > 1 else 0.0
 
 
 def smooth(
@@ -148,9 +281,10 @@ def smooth(
     blocked: np.ndarray,
     *,
     clearance: float = 0.0,
-    graze: bool = False,
+    graze: bool = True,
     use_optimal_prune: bool = True,
     refine_passes: int = 2,
+    corridor: int = 0,
 ) -> np.ndarray:
     """The full smoothing pipeline: key points, LOS pruning (greedy as in Fig. 4, then optionally optimal),
     then optional vertex refinement. Returns float waypoints."""
@@ -162,4 +296,6 @@ def smooth(
         pts = optimal_prune(keys, vis)
     if refine_passes > 0:
         pts = refine(pts, vis, passes=refine_passes)
+    if corridor > 0 and clearance == 0.0 and graze:
+        pts = corridor_shortest(pts, vis.blocked, corridor)
     return pts

@@ -149,10 +149,11 @@ def any_angle_optimum(blocked: np.ndarray, start, goal) -> float:
     n = len(nodes)
     dist = [math.inf] * n
     dist[0] = 0.0
-    pq = [(0.0, 0)]
+    goal_pt = nodes[1]
+    pq = [(math.dist(nodes[0], goal_pt), 0.0, 0)]  # A*: the straight-line distance is admissible
     done = [False] * n
     while pq:
-        d, i = heapq.heappop(pq)
+        _, d, i = heapq.heappop(pq)
         if done[i]:
             continue
         done[i] = True
@@ -164,7 +165,7 @@ def any_angle_optimum(blocked: np.ndarray, start, goal) -> float:
             nd = d + math.dist(nodes[i], nodes[j])
             if nd < dist[j] and _seg_ok(blocked, nodes[i], nodes[j]):
                 dist[j] = nd
-                heapq.heappush(pq, (nd, j))
+                heapq.heappush(pq, (nd + math.dist(nodes[j], goal_pt), nd, j))
     return math.inf
 
 

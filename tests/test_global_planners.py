@@ -84,8 +84,9 @@ def test_no_path_enters_an_obstacle_and_nocut_never_grazes(gm):
         steps = np.abs(np.diff(raw, axis=0))
         if name == "astar":
             assert steps.max() <= 1  # 8-connected
-        for a, b in zip(r.path[:-1], r.path[1:]):
-            assert _seg_ok(blocked, a, b), (name, a, b)
+        if sets.get("corner") != "allow":  # `allow` squeezes between diagonal obstacles by design
+            for a, b in zip(r.path[:-1], r.path[1:]):
+                assert _seg_ok(blocked, a, b), (name, a, b)
         if sets.get("corner") == "nocut" or name == "improved":
             # never grazes a vertex: every raw move keeps a positive distance from all obstacle squares
             for a, b in zip(raw[:-1], raw[1:]):
@@ -261,8 +262,8 @@ def test_los_exact_matches_sampling_oracle(seed, x0, y0, x1, y1):
 # ----------------------------------------------------------------------------------- improved A*
 def test_improved_within_2pct_mean_5pct_worst_of_any_angle_optimum():
     ratios = []
-    for seed in range(25):
-        gm = random_map(16, 16, 0.2, seed=seed)
+    for seed in range(20):
+        gm = random_map(24, 24, 0.25, seed=seed)
         r = make_planner("improved").plan(gm)
         opt = any_angle_optimum(gm.known_obstacles(), gm.start, gm.goal)
         if math.isinf(opt):
@@ -297,7 +298,8 @@ def test_clearance_option_is_respected():
     r = make_planner("improved", {"clearance": 0.3, "refine_passes": 0}).plan(gm)
     assert r.found
     blocked = gm.known_obstacles()
-    raw_edges = {(tuple(a), tuple(b)) for a, b in zip(r.raw_path[:-1].tolist(), r.raw_path[1:].tolist())}
+    keys = key_points(r.raw_path).tolist()  # straight runs of search moves
+    raw_edges = {(tuple(a), tuple(b)) for a, b in zip(keys[:-1], keys[1:])}
     shortcuts = 0
     for a, b in zip(r.path[:-1], r.path[1:]):
         if (tuple(a.tolist()), tuple(b.tolist())) in raw_edges:
