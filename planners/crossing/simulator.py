@@ -78,7 +78,7 @@ class SimResult:
     timeline: Timeline
     phases: list[tuple[str, str, float, float]]  # (label, description, t0, t1)
     peak_pitch: float  # max |theta1| over the timeline, rad
-    min_margin: float  # min static stability margin over the timeline, m
+    min_margin: float  # min static stability margin over the run (incl. a rejected last pose), m
     final: dict[str, float] = field(default_factory=dict)
     on_top: bool = False  # every contact of the final pose is on the step top (climb only)
 
@@ -496,14 +496,16 @@ def simulate(
     bp_rear = (-g.main_axle_distance / 2, g.tracker_target_height)
 
     def record(k_phase: int) -> float:
+        """Append the pose to the timeline if it is accepted (CoG over the support span); return the margin."""
         cts = contacts(g, scene, x, z, pitch, front, rear, cfg.contact_tol)
         margin = stability_margin(g, x, z, pitch, cts)
-        _, zr = to_world(bp_rear, x, z, pitch)
-        rows.append((t, x, z, pitch, front, rear, float(zr), margin, k_phase))
-        cts_rows.append(tuple(sorted(f"{n}@{s}" for n, s, _, _ in cts)))
+        if margin >= 0:
+            _, zr = to_world(bp_rear, x, z, pitch)
+            rows.append((t, x, z, pitch, front, rear, float(zr), margin, k_phase))
+            cts_rows.append(tuple(sorted(f"{n}@{s}" for n, s, _, _ in cts)))
         return margin
 
-    record(0)
+    worst = record(0)  # includes the margin of a rejected pose, which ends the run
     for k, st in enumerate(steps):
         n_samples = max(1, math.ceil(st.duration * cfg.sample_rate - 1e-9))
         t0 = t
@@ -532,6 +534,7 @@ def simulate(
             if j % m == 0:
                 t = t0 + (j // m) * dt
                 margin = record(k)
+                worst = min(worst, margin)
                 if margin < 0:
                     failure = (
                         f"step ({st.label}) at t = {t:.2f} s: the CoG is outside the support span "
@@ -543,6 +546,11 @@ def simulate(
             break
 
     arr = np.array(rows, dtype=float)
+    # the result ends at the last accepted pose (a rejected one is reported in `failure`, not recorded)
+    t, x, z, pitch, front, rear = (float(v) for v in arr[-1, :6])
+    if phases:
+        lab, desc, t0, _ = phases[-1]
+        phases[-1] = (lab, desc, min(t0, t), t)
     tl = Timeline(
         t=arr[:, 0],
         x=arr[:, 1],
@@ -563,7 +571,7 @@ def simulate(
         timeline=tl,
         phases=phases,
         peak_pitch=float(np.max(np.abs(tl.pitch))),
-        min_margin=float(np.min(tl.margin)),
+        min_margin=float(min(worst, np.min(tl.margin))),
         final={"x": x, "z": z, "pitch": pitch, "front": front, "rear": rear},
         on_top=on_top,
     )
@@ -601,6 +609,35 @@ def _follow_down(
     return hi
 
 
+def _wheel_on_face(
+    g: RobotGeometry,
+    scene: Scene,
+    cfg: CrossingConfig,
+    x: float,
+    z: float,
+    pitch: float,
+    front: float,
+    rear: float,
+) -> str | None:
+    """A wheel touching a step edge with its centre below the edge: the edge pushes it down and back, it cannot
+    carry it up (no quasi-static climb); the name of the wheel, or None."""
+    bp = body_points(g, front, rear)
+    c, s = math.cos(pitch), math.sin(pitch)
+    edges = [scene.x_step] + ([scene.x_far] if math.isfinite(scene.x_far) else [])
+    for name, key, rad in (
+        ("rear_wheel", "rear_axle", g.wheel_radius),
+        ("front_wheel", "front_axle", g.wheel_radius),
+        ("front_flipper_tip", "front_tip", g.flipper_tip_radius),
+        ("rear_flipper_tip", "rear_tip", g.flipper_tip_radius),
+    ):
+        bx, bz = bp[key]
+        cx, cz = x + bx * c - bz * s, z + bx * s + bz * c
+        for ex in edges:
+            if cz < scene.height and math.hypot(cx - ex, cz - scene.height) < rad + cfg.contact_tol:
+                return name
+    return None
+
+
 def _advance(
     g: RobotGeometry,
     scene: Scene,
@@ -632,6 +669,10 @@ def _advance(
                     f"tipping: the robot rotated {math.degrees(travel):.1f} deg in one move (no quasi-static "
                     "pose near the previous one)"
                 )
+            else:
+                wheel = _wheel_on_face(g, scene, cfg, x_new, z_new, p_new, fi, ri)
+                if wheel:
+                    bad = f"blocked: the {wheel.replace('_', ' ')} meets the step face above its axle"
             if bad:
                 break
             p, xb, z = p_new, x_new, z_new
