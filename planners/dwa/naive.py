@@ -60,18 +60,21 @@ def naive_step(
                 x = x0 + v * t * math.cos(th0)
                 y = y0 + v * t * math.sin(th0)
             ds = _field_at(field, x / resolution, y / resolution) * resolution
+            if k <= check[s]:
+                hx, hy = x, y  # after its check horizon the robot stays where it stopped
             dd = math.inf
             for o in range(len(obs.radii)):
                 tau = t if c.predict_dynamic else 0.0
                 ox = obs.positions[o, 0] + obs.velocities[o, 0] * tau
                 oy = obs.positions[o, 1] + obs.velocities[o, 1] * tau
-                dd = min(dd, math.hypot(x - ox, y - oy) - obs.radii[o])
+                dd = min(dd, math.hypot(hx - ox, hy - oy) - obs.radii[o])
             if k == 0 and static_now is None:
                 static_now, dyn_now = ds, dd
             if k <= n_pred:
                 cp = min(cp, ds, dd)
             if k <= check[s]:
-                cs, cd = min(cs, ds), min(cd, dd)
+                cs = min(cs, ds)
+            cd = min(cd, dd)
             if k == n_pred:
                 end = (x, y, th0 + w * t)
         ends.append(end)
@@ -85,6 +88,10 @@ def naive_step(
         v_lim = max(speed_cap, min(float(u) for u in V))
         adm = [adm[s] and float(V[s]) <= v_lim + 1e-12 for s in range(n)]
     if not any(adm):
+        static_ok = [static_check[s] >= thr_s - 1e-12 for s in range(n)]
+        if len(obs.radii) and any(static_ok):
+            best = max((s for s in range(n) if static_ok[s]), key=lambda s: (dyn_check[s], -s))
+            return float(V[best]), float(W[best]), best
         v, w = planner.brake(vel)
         return v, w, -1
     raw: dict[str, list[float]] = {}

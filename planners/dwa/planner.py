@@ -11,6 +11,9 @@ The step, top to bottom:
 3. Clearance of every predicted point: the static distance field of what the robot has seen (distances to
    the cell squares' boundaries) and the discs of the moving obstacles it perceives, at their current
    positions or, with ``predict_dynamic``, at their constant-velocity predictions for that point's time.
+   For the moving obstacles the robot is taken to stay where its check horizon ends (it has braked to a
+   stop there) until the longest horizon, so a trajectory that stops in an oncoming obstacle's way is not
+   safe; with obstacles frozen at their current positions this changes nothing.
 4. Admissibility: a sample is admissible when the clearance along its check horizon never drops below the
    safe distance. If the robot is already closer than that (a moving obstacle came to it, or an obstacle
    appeared), the bar is its current clearance: a trajectory may not get any closer, so it can escape.
@@ -21,7 +24,9 @@ The step, top to bottom:
    except the window's slowest speed when even that is above the cap.
 5. Score the admissible samples with the critics, normalise each over the admissible set (`critics`), add
    with the weights; the best sample is the command. Ties go to the lowest sample index (deterministic).
-   If nothing is admissible, brake as hard as the window allows, keeping the curvature.
+   If nothing is admissible because of a moving obstacle, evade: take the sample that keeps the static bar
+   and stays farthest from the moving obstacles over its check horizon (a robot that stops waits to be
+   hit). If nothing keeps the static bar, brake as hard as the window allows, keeping the curvature.
 """
 
 from __future__ import annotations
@@ -53,7 +58,9 @@ class StepResult:
 
     v: float
     w: float
-    best: int  # index of the chosen sample, -1 when nothing was admissible (braking)
+    best: int  # index of the chosen sample, -1 when braking
+    mode: str  # "dwa" (best admissible sample), "evade" (no admissible sample because of a moving obstacle:
+    #            the static-safe sample farthest from the moving obstacles) or "brake" (nothing static-safe)
     samples_v: np.ndarray
     samples_w: np.ndarray
     xs: np.ndarray  # [n, M+1] predicted positions (metres), k = 0..M
@@ -115,20 +122,25 @@ class DWAPlanner:
         xs, ys, ths = arc(x0, y0, th0, V[:, None], W[:, None], self.times[None, :])
         # 3. clearance of every predicted point
         static = obs.static(xs, ys)
+        n_check = self.check_steps(V)
+        k = np.arange(self.n_steps + 1)
+        in_check = k[None, :] <= n_check[:, None]
         dyn = np.full(static.shape, np.inf)
         if len(obs.radii):
             tau = self.times if c.predict_dynamic else np.zeros_like(self.times)
             ox = obs.positions[:, 0, None] + obs.velocities[:, 0, None] * tau[None, :]  # [o, M+1]
             oy = obs.positions[:, 1, None] + obs.velocities[:, 1, None] * tau[None, :]
-            d = np.hypot(xs[None] - ox[:, None, :], ys[None] - oy[:, None, :]) - obs.radii[:, None, None]
+            # after its check horizon the robot has stopped: it stays at that point while the obstacles
+            # move on (so stopping in a moving obstacle's way is not safe)
+            hold = np.minimum(k[None, :], n_check[:, None])
+            hx = np.take_along_axis(xs, hold, axis=1)
+            hy = np.take_along_axis(ys, hold, axis=1)
+            d = np.hypot(hx[None] - ox[:, None, :], hy[None] - oy[:, None, :]) - obs.radii[:, None, None]
             dyn = d.min(axis=0)
         clear = np.minimum(static, dyn)
         # 4. admissibility over each sample's check horizon, static and moving obstacles each with its own bar
-        n_check = self.check_steps(V)
-        k = np.arange(self.n_steps + 1)
-        in_check = k[None, :] <= n_check[:, None]
         static_check = np.where(in_check, static, np.inf).min(axis=1)
-        dyn_check = np.where(in_check, dyn, np.inf).min(axis=1)
+        dyn_check = dyn.min(axis=1)
         clearance_check = np.minimum(static_check, dyn_check)
         clearance_pred = clear[:, : self.n_pred + 1].min(axis=1)
         # the k = 0 point is the robot's position for every sample
@@ -163,14 +175,25 @@ class DWAPlanner:
                 acc += getattr(c, cr.weight_key) * normalised[cr.name]
             total = np.where(admissible, acc, -np.inf)
             best = int(np.argmax(total))
+            mode = "dwa"
             v_cmd, w_cmd = float(V[best]), float(W[best])
         else:
-            best = -1
-            v_cmd, w_cmd = self.brake(vel)
+            static_ok = static_check >= thr_static - 1e-12
+            if len(obs.radii) and static_ok.any():
+                # a moving obstacle leaves no admissible sample: evade it (largest clearance from the moving
+                # obstacles over the check horizon) without breaking the static bar; stopping would wait for it
+                best = int(np.argmax(np.where(static_ok, dyn_check, -np.inf)))
+                mode = "evade"
+                v_cmd, w_cmd = float(V[best]), float(W[best])
+            else:
+                best = -1
+                mode = "brake"
+                v_cmd, w_cmd = self.brake(vel)
         return StepResult(
             v=v_cmd,
             w=w_cmd,
             best=best,
+            mode=mode,
             samples_v=V,
             samples_w=W,
             xs=xs,

@@ -433,8 +433,8 @@ class _Simulation:
                 )
                 if self.record_steps:
                     self.step_log.append((t, sr, self.world.local_blocked.copy(), per, route.target()))
-                if sr.best < 0 and (not self.events or self.events[-1]["kind"] != "no_admissible"):
-                    self.events.append({"t": round(t, 6), "kind": "no_admissible"})
+                if sr.mode != "dwa" and (not self.events or self.events[-1]["kind"] != sr.mode):
+                    self.events.append({"t": round(t, 6), "kind": sr.mode})
                 v_cmd, w_cmd = sr.v, sr.w
             elif mode == "brake":
                 v_cmd, w_cmd = self.planner.brake((v, w))

@@ -22,6 +22,8 @@ the v-window is ±0.01 m/s, narrower than v_res = 0.03 m/s).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .config import RobotLimits
@@ -44,13 +46,14 @@ def dynamic_window(v: float, w: float, lim: RobotLimits, dt: float) -> tuple[flo
 def axis_samples(lo: float, hi: float, centre: float, res: float) -> np.ndarray:
     """centre ± k·res inside [lo, hi], plus lo and hi; sorted, duplicates (within 1e-12) removed."""
     c = min(max(centre, lo), hi)
-    k_lo = int(np.ceil((lo - c) / res - 1e-9))
-    k_hi = int(np.floor((hi - c) / res + 1e-9))
-    vals = np.concatenate([[lo], c + res * np.arange(k_lo, k_hi + 1), [hi]])
-    vals = np.clip(vals, lo, hi)
-    vals.sort()
-    keep = np.concatenate([[True], np.diff(vals) > 1e-12])
-    return vals[keep]
+    k_lo = math.ceil((lo - c) / res - 1e-9)
+    k_hi = math.floor((hi - c) / res + 1e-9)
+    vals = sorted([lo, hi, *(min(max(c + res * k, lo), hi) for k in range(k_lo, k_hi + 1))])
+    out = [vals[0]]
+    for v in vals[1:]:
+        if v - out[-1] > 1e-12:
+            out.append(v)
+    return np.array(out)
 
 
 def sample_window(v: float, w: float, lim: RobotLimits, dt: float) -> tuple[np.ndarray, np.ndarray]:

@@ -27,6 +27,7 @@ velocities, while within the sensor range. There is no occlusion: the paper's si
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 
@@ -121,6 +122,21 @@ class MovingObstacle:
         s = (self.phase * 2.0 * L + self.speed * t) % (2.0 * L)
         return 1.0 if s < L else -1.0
 
+    def position_xy(self, t: float) -> tuple[float, float]:
+        """Position in metres at one time t (scalar arithmetic: the simulator calls this every step)."""
+        L = float(self.cum[-1])
+        if L <= 0.0:
+            return float(self.points[0, 0]), float(self.points[0, 1])
+        s = (self.phase * 2.0 * L + self.speed * t) % (2.0 * L)
+        if s > L:
+            s = 2.0 * L - s
+        cum = self.cum
+        k = min(max(bisect.bisect_right(cum.tolist(), s) - 1, 0), len(cum) - 2)
+        seg = float(cum[k + 1] - cum[k])
+        f = (s - float(cum[k])) / seg if seg > 0 else 0.0
+        a, b = self.points[k], self.points[k + 1]
+        return float(a[0] + (b[0] - a[0]) * f), float(a[1] + (b[1] - a[1]) * f)
+
     def position(self, t: float | np.ndarray) -> np.ndarray:
         """Position(s) in metres at time(s) t: shape [2] or [n, 2]."""
         s = self.arc_position(t)
@@ -190,6 +206,8 @@ class World:
         self.true_field = BoundaryDistanceField(self.true_blocked, self.subdivisions)
         self.local_field = BoundaryDistanceField(self.local_blocked, self.subdivisions)
         self.moving = resolve_dynamic(gm.dynamic, self.res, seed)
+        self._radii = np.array([m.radius for m in self.moving], dtype=np.float64)
+        self._pos_cache: tuple[float, np.ndarray] = (math.nan, np.zeros((0, 2)))
 
     # ----------------------------------------------------------------------------------- static
     def static_clearance(self, x_m: np.ndarray, y_m: np.ndarray, *, truth: bool = False) -> np.ndarray:
@@ -221,10 +239,12 @@ class World:
     def moving_positions(self, t: float) -> np.ndarray:
         if not self.moving:
             return np.zeros((0, 2))
-        return np.array([m.position(t) for m in self.moving])
+        if self._pos_cache[0] != t:
+            self._pos_cache = (t, np.array([m.position_xy(t) for m in self.moving]))
+        return self._pos_cache[1]
 
     def moving_radii(self) -> np.ndarray:
-        return np.array([m.radius for m in self.moving], dtype=np.float64)
+        return self._radii
 
     def perceive(self, x_m: float, y_m: float, t: float) -> Perception:
         if not self.moving:
