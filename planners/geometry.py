@@ -242,25 +242,33 @@ def los_clear(blocked, x0, y0, x1, y1, clearance) -> bool:
     return d >= clearance - 1e-12
 
 
-def path_clearance(blocked: np.ndarray, path: np.ndarray) -> float:
-    """The smallest distance from a polyline (k, 2) to an obstacle square (grid units); inf if none."""
-    if not blocked.any() or len(path) == 0:
-        return math.inf
-    from scipy.ndimage import distance_transform_edt
+@njit(cache=True)
+def _polyline_clearance(blocked, pts, band):
+    best = band
+    for i in range(pts.shape[0] - 1):
+        d = segment_clearance(blocked, pts[i, 0], pts[i, 1], pts[i + 1, 0], pts[i + 1, 1], best)
+        if d < best:
+            best = d
+            if best == 0.0:
+                return 0.0
+    return best
 
-    # An upper bound for each vertex: the exact distance to the square of its nearest obstacle centre.
-    _, (iy, ix) = distance_transform_edt(~blocked, return_indices=True)
-    H, W = blocked.shape
-    best = math.inf
+
+def path_clearance(blocked: np.ndarray, path: np.ndarray) -> float:
+    """The smallest distance from a polyline (k, 2) to an obstacle square (grid units); inf if none.
+
+    Exact: searches a band around the path that doubles until something is found inside it, so the cost is
+    O(path length x clearance), with no distance transform of the whole map."""
+    if len(path) == 0 or not blocked.any():
+        return math.inf
     pts = np.asarray(path, dtype=np.float64)
     if len(pts) == 1:
         pts = np.vstack([pts, pts])
-    for (xa, ya), (xb, yb) in zip(pts[:-1], pts[1:]):
-        cx = min(max(round(xa), 0), W - 1)
-        cy = min(max(round(ya), 0), H - 1)
-        ox, oy = ix[cy, cx], iy[cy, cx]
-        ub = math.sqrt(point_box_dist2(xa, ya, float(ox), float(oy)))
-        band = min(ub, best) + 1e-9
-        d = segment_clearance(blocked, float(xa), float(ya), float(xb), float(yb), band)
-        best = min(best, d)
-    return float(best)
+    b = np.ascontiguousarray(blocked, dtype=np.bool_)
+    band = 1.0
+    limit = float(np.hypot(*blocked.shape)) + 1.0
+    while True:
+        d = _polyline_clearance(b, pts, band)
+        if d < band or band > limit:
+            return float(d)
+        band *= 2.0

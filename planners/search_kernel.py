@@ -42,6 +42,7 @@ HEURISTICS = {
 }
 
 SQRT2 = math.sqrt(2.0)
+TIE_EPS = 1e-9
 
 # The 8-neighbourhood, in a fixed order (E, N, W, S, NE, NW, SW, SE) so results are deterministic.
 N8_DX = np.array([1, 0, -1, 0, 1, -1, -1, 1], dtype=np.int64)
@@ -64,46 +65,67 @@ def _heuristic(kind: int, dx: float, dy: float) -> float:
 
 
 @njit(cache=True, inline="always")
-def _less(hf, hg, hs, i, j) -> bool:
-    if hf[i] != hf[j]:
-        return hf[i] < hf[j]
-    if hg[i] != hg[j]:
-        return hg[i] > hg[j]
-    return hs[i] < hs[j]
+def _before(f1, g1, s1, f2, g2, s2) -> bool:
+    """Heap order: smaller F first; on equal F, larger G (deeper) first; then the earlier push.
+
+    "Equal" allows TIE_EPS: sums of 1 and √2 taken in different orders differ in their last bits, and
+    without the tolerance those float ties would be broken at random, which makes A* wander over whole
+    plateaus of equal-cost paths (distinct true costs a + b√2 on maps below 10⁴ cells a side differ by
+    more than 1e-5, far above TIE_EPS)."""
+    if f1 < f2 - TIE_EPS:
+        return True
+    if f1 > f2 + TIE_EPS:
+        return False
+    if g1 > g2 + TIE_EPS:
+        return True
+    if g1 < g2 - TIE_EPS:
+        return False
+    return s1 < s2
 
 
 @njit(cache=True)
 def _sift_up(hf, hg, hs, hn, i):
+    # "hole" insertion: parents move down until the new entry's place is found, then it is written once
+    f, g, s, nd = hf[i], hg[i], hs[i], hn[i]
     while i > 0:
         p = (i - 1) >> 1
-        if _less(hf, hg, hs, i, p):
-            hf[i], hf[p] = hf[p], hf[i]
-            hg[i], hg[p] = hg[p], hg[i]
-            hs[i], hs[p] = hs[p], hs[i]
-            hn[i], hn[p] = hn[p], hn[i]
+        if _before(f, g, s, hf[p], hg[p], hs[p]):
+            hf[i] = hf[p]
+            hg[i] = hg[p]
+            hs[i] = hs[p]
+            hn[i] = hn[p]
             i = p
         else:
             break
+    hf[i] = f
+    hg[i] = g
+    hs[i] = s
+    hn[i] = nd
 
 
 @njit(cache=True)
 def _sift_down(hf, hg, hs, hn, i, n):
+    f, g, s, nd = hf[i], hg[i], hs[i], hn[i]
     while True:
         l = 2 * i + 1
         if l >= n:
             break
         m = l
         r = l + 1
-        if r < n and _less(hf, hg, hs, r, l):
+        if r < n and _before(hf[r], hg[r], hs[r], hf[l], hg[l], hs[l]):
             m = r
-        if _less(hf, hg, hs, m, i):
-            hf[i], hf[m] = hf[m], hf[i]
-            hg[i], hg[m] = hg[m], hg[i]
-            hs[i], hs[m] = hs[m], hs[i]
-            hn[i], hn[m] = hn[m], hn[i]
+        if _before(hf[m], hg[m], hs[m], f, g, s):
+            hf[i] = hf[m]
+            hg[i] = hg[m]
+            hs[i] = hs[m]
+            hn[i] = hn[m]
             i = m
         else:
             break
+    hf[i] = f
+    hg[i] = g
+    hs[i] = s
+    hn[i] = nd
 
 
 @njit(cache=True)

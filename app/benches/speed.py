@@ -1,0 +1,124 @@
+"""`trenchnav bench speed`: planner speed against the C++ pyastar2d on the same problems, in one run.
+
+Problems: on each MovingAI map, `--problems` (default 40) `.scen` problems taken evenly across the file
+(every k-th line, so every difficulty bucket is represented); on map1, its own start and goal, repeated.
+Each planner runs each problem once after one warm-up run; we quote the median wall time per `plan()` call (everything:
+map preparation, search, smoothing, metrics), the ratio of medians ours / pyastar2d, and nodes expanded per
+second of the planner's own `time_ms` (search plus smoothing).
+
+Note: pyastar2d solves an easier problem: diagonal steps cost 1 (not √2) with a Chebyshev-style heuristic, and
+it may cut corners. Our `astar` here is octile + nocut, the MovingAI rule, and its costs equal the .scen optima.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from planners.base import make_planner
+from planners.search_kernel import ensure_compiled
+
+NAME = "speed"
+HELP = "Median planning time of astar, dijkstra and improved vs pyastar2d on map1 and MovingAI maps."
+
+ROOT = Path(__file__).resolve().parents[2]
+MOVINGAI = ROOT.parent / "shared" / "data" / "movingai"
+MAPS = ("map1", "den312d", "64room_005", "random512-40-5")
+PLANNERS = (
+    ("astar", {"heuristic": "octile", "corner": "nocut"}),
+    ("dijkstra", {"corner": "nocut"}),
+    ("improved", {}),
+)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--problems", type=int, default=40, help="scen problems per MovingAI map (default 40)")
+    p.add_argument("--movingai", default=str(MOVINGAI), help="directory of the MovingAI maps")
+    p.add_argument("--json", action="store_true")
+
+
+def _problems(name: str, n: int, movingai: Path):
+    from planners.io import load_map, load_movingai, load_scen
+
+    if name == "map1":
+        gm = load_map(ROOT / "maps" / "map1.yaml")
+        return gm, [(gm.start, gm.goal)] * n
+    path = movingai / f"{name}.map"
+    gm = load_movingai(path)
+    scen = load_scen(str(path) + ".scen")
+    step = max(1, len(scen) // n)
+    return gm, [(s.start, s.goal) for s in scen[::step][:n]]
+
+
+def _pyastar(gm):
+    try:
+        import pyastar2d
+    except ImportError:
+        return None
+    # pyastar2d wants weights >= 1 with inf for walls, indexed [row, col]
+    w = np.where(gm.planning_blocked(), np.inf, 1.0).astype(np.float32)
+
+    def solve(s, g):
+        return pyastar2d.astar_path(w, (s[1], s[0]), (g[1], g[0]), allow_diagonal=True)
+
+    return solve
+
+
+def run(args: argparse.Namespace) -> int:
+    ensure_compiled()
+    movingai = Path(args.movingai)
+    rows = []
+    for name in MAPS:
+        gm, probs = _problems(name, args.problems, movingai)
+        row = {"map": name, "size": f"{gm.width}x{gm.height}", "problems": len(probs)}
+        for pname, sets in PLANNERS:
+            planner = make_planner(pname, sets)
+            planner.plan(gm, *probs[0])  # warm-up
+            times, expanded, search_ms = [], 0, 0.0
+            for s, g in probs:
+                t0 = time.perf_counter()
+                r = planner.plan(gm, s, g)
+                times.append(time.perf_counter() - t0)
+                expanded += r.metrics["expanded"]
+                search_ms += r.metrics["time_ms"]
+            row[pname] = {
+                "median_ms": 1e3 * float(np.median(times)),
+                "expansions_per_s": expanded / (search_ms / 1e3),
+            }
+        solve = _pyastar(gm)
+        if solve is not None:
+            solve(*probs[0])
+            times = []
+            for s, g in probs:
+                t0 = time.perf_counter()
+                solve(s, g)
+                times.append(time.perf_counter() - t0)
+            row["pyastar2d"] = {"median_ms": 1e3 * float(np.median(times))}
+            for pname, _ in PLANNERS:
+                row[pname]["ratio_vs_pyastar2d"] = row[pname]["median_ms"] / row["pyastar2d"]["median_ms"]
+        rows.append(row)
+    if args.json:
+        print(json.dumps(rows))
+        return 0
+    print("Planning speed: median ms per problem (ratio ours / pyastar2d), expansions per second")
+    print("astar = octile + nocut (exact MovingAI optimum); pyastar2d: diagonal cost 1, easier problem\n")
+    hdr = f"{'map':<16}{'size':>9}{'n':>4}"
+    for pname, _ in PLANNERS:
+        hdr += f"{pname + ' ms':>14}{'ratio':>7}{'Mexp/s':>8}"
+    hdr += f"{'pyastar2d ms':>14}"
+    print(hdr)
+    for row in rows:
+        line = f"{row['map']:<16}{row['size']:>9}{row['problems']:>4}"
+        for pname, _ in PLANNERS:
+            v = row[pname]
+            ratio = v.get("ratio_vs_pyastar2d")
+            line += f"{v['median_ms']:>14.3f}{(f'{ratio:.2f}' if ratio else '-'):>7}{v['expansions_per_s'] / 1e6:>8.2f}"
+        py = row.get("pyastar2d")
+        pytxt = f"{py['median_ms']:.3f}" if py else "not installed"
+        line += f"{pytxt:>14}"
+        print(line)
+    return 0
