@@ -19,7 +19,7 @@ def test_astar_octile_nocut_matches_scen_optimum(map_path):
     gm = load_movingai(map_path)
     problems = load_scen(str(map_path) + ".scen")
     step = max(1, len(problems) // SAMPLE)
-    sample = problems[::step][:SAMPLE] + [problems[-1]]  # include the hardest
+    sample = [*problems[::step][:SAMPLE], problems[-1]]  # include the hardest
     astar = make_planner("astar", {"heuristic": "octile", "corner": "nocut"})
     for sc in sample:
         r = astar.plan(gm, sc.start, sc.goal)
