@@ -147,12 +147,12 @@ GROUPS = {  # rigid parts: the convex hull of two circles; the element names the
 CANON = {"step_edge": "step_top", "far_edge": "step_top"}
 
 
-def _circle_samples(centre, rad, n=720):
+def _circle_samples(centre, rad, n=480):
     a = np.linspace(0, 2 * np.pi, n, endpoint=False)
     return np.stack([centre[0] + rad * np.cos(a), centre[1] + rad * np.sin(a)], axis=1)
 
 
-def _hull_outline(pts, spacing=0.001):
+def _hull_outline(pts, spacing=0.0015):
     """Points along the convex hull boundary of pts (the belt runs are the hull edges between the circles)."""
     v = pts[ConvexHull(pts).vertices]
     w = np.roll(v, -1, axis=0)
