@@ -63,7 +63,13 @@ def grid_search_plan(
     t0 = time.perf_counter()
     pg = planning_grid(gm, start, goal)
     found, cells, cost, expanded, generated, closed = run_search(
-        pg.blocked, pg.start, pg.goal, heuristic=heuristic, corner_nocut=(corner == "nocut"), extra=pg.extra
+        pg.blocked,
+        pg.start,
+        pg.goal,
+        heuristic=heuristic,
+        corner_nocut=(corner == "nocut"),
+        level=pg.level,
+        enter=pg.enter,
     )
     elapsed = (time.perf_counter() - t0) * 1e3
     return finish(name, gm, pg, found, cells, cells.astype(float), cost, expanded, generated, closed, elapsed)

@@ -108,11 +108,6 @@ class ImprovedConfig:
         source="our choice: 0 = off (the any-angle optimum); set it for a safety margin",
         help="smoothed segments keep this distance from obstacle boundaries",
     )
-    any_angle: bool = param(
-        False,
-        source="beyond the paper: Theta*-style parent links during the search",
-        help="a child node may link to its grandparent when it sees it",
-    )
     optimal_prune: bool = param(
         True,
         source="beyond the paper: shortest visible chain instead of greedy",
@@ -172,9 +167,9 @@ class ImprovedAStar:
         ensure_compiled()
         t0 = time.perf_counter()
         pg = planning_grid(gm, start, goal)
-        extra = pg.extra
+        extra = None
         if c.repulsion and c.repulsion_gain > 0:
-            extra = extra + repulsive_field(pg.blocked, c.repulsion_gain, c.repulsion_radius)
+            extra = repulsive_field(pg.blocked, c.repulsion_gain, c.repulsion_radius)
         found, cells, cost, expanded, generated, closed = run_search(
             pg.blocked,
             pg.start,
@@ -188,7 +183,8 @@ class ImprovedAStar:
             th2=c.sparse_threshold,
             th3=c.open_threshold,
             jump_block=pg.blocked | pg.passable_steps,
-            any_angle=c.any_angle,
+            level=pg.level,
+            enter=pg.enter,
         )
         if found and c.smoothing:
             path = smooth(

@@ -20,7 +20,8 @@ from .grid import GridMap, MapError
 @dataclass
 class PlanningGrid:
     blocked: np.ndarray  # bool [H, W]
-    extra: np.ndarray  # float64 [H, W]: cost on entering (crossing cost of passable steps)
+    level: np.ndarray  # int64 [H, W]: 0 = ground, k = the k-th connected region of passable steps
+    enter: np.ndarray  # float64 [H, W]: crossing cost, paid when a move enters a step region
     passable_steps: np.ndarray  # bool [H, W]
     start: tuple[int, int]
     goal: tuple[int, int]
@@ -38,7 +39,8 @@ def planning_grid(
     gm: GridMap, start: tuple[int, int] | None = None, goal: tuple[int, int] | None = None
 ) -> PlanningGrid:
     blocked = gm.known_obstacles()
-    extra = np.zeros(gm.cells.shape, dtype=np.float64)
+    enter = np.zeros(gm.cells.shape, dtype=np.float64)
+    level = np.zeros(gm.cells.shape, dtype=np.int64)
     steps = gm.steps()
     passable = np.zeros_like(steps)
     if steps.any():
@@ -46,10 +48,17 @@ def planning_grid(
         if costs is None:
             blocked = blocked | steps
         else:
+            from scipy.ndimage import label
+
             impassable, step_extra = costs
             blocked = blocked | impassable
             passable = steps & ~impassable
-            extra = np.where(passable, step_extra, 0.0)
+            enter = np.where(passable, step_extra, 0.0)
+            # one region per connected step top of one height: climbing on costs once, driving along it
+            # costs its length only
+            for h in np.unique(gm.heights[passable]):
+                lab, _ = label(passable & (gm.heights == h))
+                level = np.where(lab > 0, lab + level.max(), level)
     s = tuple(int(v) for v in (start if start is not None else gm.start))
     g = tuple(int(v) for v in (goal if goal is not None else gm.goal))
     for field, (x, y) in (("start", s), ("goal", g)):
@@ -59,19 +68,23 @@ def planning_grid(
             )
         if blocked[y, x]:
             raise MapError(f"({x}, {y}) is on an obstacle", source=gm.name, field=field)
-    return PlanningGrid(blocked=blocked, extra=extra, passable_steps=passable, start=s, goal=g)
+    return PlanningGrid(blocked=blocked, level=level, enter=enter, passable_steps=passable, start=s, goal=g)
 
 
 def crossings_along(gm: GridMap, pg: PlanningGrid, cells: np.ndarray) -> list[Crossing]:
-    """The steps a cell path enters, in order: cell, height and strategy."""
+    """The steps a cell path climbs onto, in order: the first cell of each step region it enters, its height
+    and the crossing strategy."""
     if not pg.passable_steps.any() or len(cells) == 0:
         return []
     from .crossing.cost import CrossingCostConfig, strategy_for
 
     cfg = CrossingCostConfig()
     out = []
+    prev = 0
     for x, y in cells:
-        if pg.passable_steps[y, x]:
+        lv = int(pg.level[y, x])
+        if lv != prev and pg.passable_steps[y, x]:
             h = float(gm.heights[y, x])
             out.append(Crossing(cell=(int(x), int(y)), height=h, strategy=strategy_for(h, cfg)))
+        prev = lv
     return out

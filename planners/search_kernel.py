@@ -13,8 +13,9 @@ Search semantics
   (a precomputed per-move list of cell offsets), so a long move never cuts or grazes an obstacle.
 - `corner`: 0 = allow (a diagonal step needs only its target free), 1 = nocut (both orthogonal neighbours
   free too: MovingAI's rule and the paper's "no diagonal corner-crossing").
-- Cost of a move = its Euclidean length + `extra[target]` (the repulsive field of the improved A*, or the
-  crossing cost of a step cell; 0 elsewhere).
+- Cost of a move = its Euclidean length + `extra[target]` (the repulsive field of the improved A*; 0
+  elsewhere) + `enter[target]` when the move enters another region (`level`): the crossing cost of a step,
+  paid once when the robot climbs onto it, not for every cell of its top.
 - F = G + w·H, where w = 1 (traditional) or w = 1 − ln P (Eq. 3), P = N / ((|Δx|+1)(|Δy|+1)) (Eq. 2) over the
   rectangle spanned by the node and the goal, counted in O(1) from a summed-area table, floored at `p_floor`.
 - "expanded" counts nodes taken off the open list (the paper's "number of nodes"); "generated" counts pushes.
@@ -29,8 +30,6 @@ import math
 
 import numpy as np
 from numba import njit
-
-from .geometry import segment_clearance
 
 HEUR_EUCLIDEAN, HEUR_MANHATTAN, HEUR_CHEBYSHEV, HEUR_OCTILE, HEUR_ZERO = 0, 1, 2, 3, 4
 HEURISTICS = {
@@ -147,6 +146,8 @@ def _p_weight(sat, W, x, y, gx, gy, p_floor):
 def search(
     blocked,  # uint8 [H*W]: 1 = cannot be entered
     extra,  # float64 [H*W]: extra cost paid on entering a cell
+    level,  # int64 [H*W]: region label (0 = ground, k = k-th step region)
+    enter,  # float64 [H*W]: cost paid on entering a cell from a cell of another region (a crossing)
     jump_block,  # uint8 [H*W]: cells a ring move may not touch
     W,
     H,
@@ -167,8 +168,6 @@ def search(
     ring_ptr,  # ring move m touches offsets ring_off[ring_ptr[m]:ring_ptr[m+1]]
     ring_offx,
     ring_offy,
-    any_angle,  # Theta*-style: a child may link to its grandparent when it sees it (no touching)
-    blocked2d,  # bool [H, W]: the same mask as `blocked`, for that line-of-sight test
     parent,  # int64 [H*W] out
     gcost,  # float64 [H*W] out
     closed,  # uint8 [H*W] out (expanded mask)
@@ -279,20 +278,11 @@ def search(
             if closed[nb] == 1:
                 continue
             ng = g_node + step + extra[nb]
-            via = node
-            if any_angle:
-                pp = parent[node]
-                if pp != -1:
-                    px = pp % W
-                    py = pp // W
-                    if segment_clearance(blocked2d, float(px), float(py), float(nx), float(ny), 1e-6) > 1e-9:
-                        ng2 = gcost[pp] + math.sqrt((nx - px) ** 2 + (ny - py) ** 2) + extra[nb]
-                        if ng2 <= ng:
-                            ng = ng2
-                            via = pp
+            if level[nb] != level[node]:
+                ng += enter[nb]
             if ng < gcost[nb]:
                 gcost[nb] = ng
-                parent[nb] = via
+                parent[nb] = node
                 w = 1.0
                 if use_p_weight:
                     w, _ = _p_weight(sat, W, nx, ny, gx, gy, p_floor)
@@ -424,6 +414,8 @@ def run_search(
     heuristic: str,
     corner_nocut: bool,
     extra: np.ndarray | None = None,
+    level: np.ndarray | None = None,
+    enter: np.ndarray | None = None,
     p_mask: np.ndarray | None = None,
     p_floor: float = 1.0,
     use_p_weight: bool = False,
@@ -431,13 +423,14 @@ def run_search(
     th2: float = 0.0,
     th3: float = 0.0,
     jump_block: np.ndarray | None = None,
-    any_angle: bool = False,
 ):
     """Run the kernel on a blocked mask ([H, W] bool, indexed [y, x]). Returns
     (found, cells (m, 2) int [x, y], cost, expanded, generated, closed mask [H, W] bool)."""
     H, W = blocked.shape
     b = np.ascontiguousarray(blocked, dtype=np.uint8).ravel()
     ex = np.zeros(H * W) if extra is None else np.ascontiguousarray(extra, dtype=np.float64).ravel()
+    lv = np.zeros(H * W, np.int64) if level is None else np.ascontiguousarray(level, dtype=np.int64).ravel()
+    en = np.zeros(H * W) if enter is None else np.ascontiguousarray(enter, dtype=np.float64).ravel()
     jb = b if jump_block is None else np.ascontiguousarray(jump_block, dtype=np.uint8).ravel()
     need_sat = use_p_weight or adaptive
     sat = summed_area_table(blocked if p_mask is None else p_mask) if need_sat else np.zeros(1, np.int64)
@@ -450,6 +443,8 @@ def run_search(
     found, expanded, generated = search(
         b,
         ex,
+        lv,
+        en,
         jb,
         W,
         H,
@@ -464,8 +459,6 @@ def run_search(
         th2,
         th3,
         *ring,
-        any_angle,
-        np.ascontiguousarray(blocked, dtype=np.bool_),
         parent,
         gcost,
         closed,
