@@ -174,7 +174,7 @@ def test_no_chosen_trajectory_violates_safe_distance_against_what_was_seen(world
     steps = ep.config["_steps"]
     assert steps
     for t, sr, seen_blocked, per, _target in steps:
-        if sr.best < 0:
+        if sr.mode == "brake":
             continue
         n = sr.check_len[sr.best] + 1
         xs, ys = sr.xs[sr.best, :n], sr.ys[sr.best, :n]
@@ -188,7 +188,11 @@ def test_no_chosen_trajectory_violates_safe_distance_against_what_was_seen(world
             oy = per.positions[:, 1:] + per.velocities[:, 1:] * tau
             dd = (np.hypot(xs - ox, ys - oy) - per.radii[:, None]).min()
             now = (np.hypot(xs[0] - per.positions[:, 0], ys[0] - per.positions[:, 1]) - per.radii).min()
-            assert dd >= min(safe, now) - 1e-9, (t, dd, now)
+            if sr.mode == "dwa":
+                assert dd >= min(safe, now) - 1e-9, (t, dd, now)
+            else:  # evade: no sample kept the moving-obstacle bar; this one stays farthest from them
+                ok = sr.static_check >= sr.thr_static - 1e-12
+                assert sr.dyn_check[sr.best] == sr.dyn_check[ok].max()
     # and so the robot, which only ever follows chosen (or braking) arcs, never came closer to a wall
     assert ep.min_clearance_static >= safe - FIELD_TOL
 
@@ -264,3 +268,48 @@ def test_cli_bad_set_is_one_line_exit_2(map_file, capsys):
     assert err.count("\n") == 0 and "beta" in err
     assert main(["simulate", str(map_file), "--set", "nonsense"]) == 2
     assert main(["simulate", str(map_file.parent / "missing.yaml")]) == 2
+
+
+# ------------------------------------------------------------------------------------------- benches
+def test_bench_table4_json(map_file, capsys):
+    assert (
+        main(
+            [
+                "bench",
+                "table4",
+                "--maps",
+                str(map_file),
+                "--seeds",
+                "1",
+                "--jobs",
+                "1",
+                "--no-predict",
+                "--json",
+            ]
+        )
+        == 0
+    )
+    out = json.loads(capsys.readouterr().out)
+    m = out["maps"]["wall"]
+    assert set(m["table4"]) == {"dwa", "improved-dwa"}
+    assert m["paper"] is None  # not one of the paper's maps
+    assert m["seeded"]["dwa"]["n"] == 1 and m["seeded"]["improved-dwa"]["n"] == 1
+    a, b = m["table4"]["dwa"]["length"], m["table4"]["improved-dwa"]["length"]
+    assert m["reduction_pct"]["paper model"] == pytest.approx((a - b) / a * 100)
+
+
+def test_bench_dwa_json(map_file, capsys):
+    assert main(["bench", "dwa", "--map", str(map_file), "--states", "3", "--episodes", "1", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert [s["dt"] for s in out["steps"]] == [0.1, 0.3]
+    # the vectorised and the loop step agree on every timed state
+    assert all(s["same_command"] == 1.0 for s in out["steps"])
+    # at dt = 0.1 s the window holds at most 3 speeds x 9 turn rates (see test_axis_samples_...)
+    assert 0 < out["steps"][0]["samples_median"] <= 27
+    assert set(out["episodes"]) == {"dwa", "improved-dwa"}
+
+
+def test_bench_bad_args(map_file):
+    assert main(["bench", "table4", "--maps", str(map_file), "--seeds", "0"]) == 2
+    assert main(["bench", "table4", "--maps", "nowhere.yaml"]) == 2
+    assert main(["bench", "table4", "--maps", str(map_file), "--set", "gamma=-1"]) == 2

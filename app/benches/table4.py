@@ -127,6 +127,17 @@ def _stats(rows: list[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
+def _clean(x: Any) -> Any:
+    """JSON-safe: non-finite floats become null."""
+    if isinstance(x, float):
+        return x if math.isfinite(x) else None
+    if isinstance(x, dict):
+        return {k: _clean(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_clean(v) for v in x]
+    return x
+
+
 def _f(x: float, nd: int = 2) -> str:
     return "-" if not (isinstance(x, int | float) and math.isfinite(x)) else f"{x:.{nd}f}"
 
@@ -156,7 +167,7 @@ def run(args: argparse.Namespace) -> int:
     variants = [(loc, "", cfg) for loc in LOCALS]
     if not args.no_predict and "predict_dynamic" not in cfg:
         variants += [(loc, "+predict", {**cfg, "predict_dynamic": True}) for loc in LOCALS]
-    jobs = [(p, loc, 0, True, cfg) for p in paths for loc in LOCALS]
+    jobs = [(p, loc, 0, True, c) for p in paths for loc, _, c in variants]
     jobs += [(p, loc, s, False, c) for p in paths for loc, _, c in variants for s in range(args.seeds)]
     rows = _run(jobs, args.jobs)
     for r in rows:
@@ -164,21 +175,25 @@ def run(args: argparse.Namespace) -> int:
     out: dict[str, Any] = {"settings": cfg, "seeds": args.seeds, "maps": {}}
     for p in paths:
         m = Path(p).stem
-        own = {r["local"]: r for r in rows if r["map"] == m and r["own_phases"]}
+        own = {r["variant"]: r for r in rows if r["map"] == m and r["own_phases"]}
         seeded = {
             loc + tag: _stats(
                 [r for r in rows if r["map"] == m and not r["own_phases"] and r["variant"] == loc + tag]
             )
             for loc, tag, _ in variants
         }
+        tags = list(dict.fromkeys(t for _, t, _ in variants))
+        keys = ("length", "reason", "success", "time_s", "min_static", "min_dynamic")
         out["maps"][m] = {
-            "table4": {
-                loc: {k: own[loc][k] for k in ("length", "reason", "time_s", "min_static", "min_dynamic")}
-                for loc in LOCALS
+            "table4": {v: {k: r[k] for k in keys} for v, r in own.items()},
+            "reduction_pct": {
+                tag or "paper model": _reduction(
+                    own["dwa" + tag]["length"], own["improved-dwa" + tag]["length"]
+                )
+                if own["dwa" + tag]["success"] and own["improved-dwa" + tag]["success"]
+                else math.nan
+                for tag in tags
             },
-            "reduction_pct": _reduction(own["dwa"]["length"], own["improved-dwa"]["length"])
-            if own["dwa"]["success"] and own["improved-dwa"]["success"]
-            else math.nan,
             "paper": {"dwa": PAPER[m][0], "improved-dwa": PAPER[m][1], "reduction_pct": PAPER_REDUCTION[m]}
             if m in PAPER
             else None,
@@ -187,12 +202,12 @@ def run(args: argparse.Namespace) -> int:
                 tag or "paper model": _reduction(
                     seeded["dwa" + tag]["length_median"], seeded["improved-dwa" + tag]["length_median"]
                 )
-                for tag in dict.fromkeys(t for _, t, _ in variants)
+                for tag in tags
             },
         }
     out["wall_s"] = time.perf_counter() - t0
     if args.json:
-        json.dump(out, sys.stdout, default=lambda x: None)
+        json.dump(_clean(out), sys.stdout)
         sys.stdout.write("\n")
         return 0
     _print_table(out)
@@ -204,18 +219,25 @@ def _print_table(out: dict[str, Any]) -> None:
     if out["settings"]:
         print(f"settings: {out['settings']}")
     print(
-        f"{'map':<8}{'DWA (ours)':>12}{'improved (ours)':>17}{'reduction':>11}   "
+        f"{'map':<10}{'DWA (ours)':>10}{'improved (ours)':>17}{'reduction':>11}   "
         f"{'DWA (paper)':>12}{'improved (paper)':>18}{'reduction':>11}"
     )
     for m, d in out["maps"].items():
         t, p = d["table4"], d["paper"] or {}
-        mark = lambda r: "" if r["reason"] == "goal" else "*"  # noqa: E731
-        print(
-            f"{m:<8}{_f(t['dwa']['length'], 4) + mark(t['dwa']):>12}"
-            f"{_f(t['improved-dwa']['length'], 4) + mark(t['improved-dwa']):>17}"
-            f"{_f(d['reduction_pct'], 1) + '%':>11}   {_f(p.get('dwa', math.nan), 4):>12}"
-            f"{_f(p.get('improved-dwa', math.nan), 4):>18}{_f(p.get('reduction_pct', math.nan), 1) + '%':>11}"
-        )
+        for tag, red in d["reduction_pct"].items():
+            sfx = "" if tag == "paper model" else tag
+            label = m if tag == "paper model" else f"  {tag}"
+            a, b = t["dwa" + sfx], t["improved-dwa" + sfx]
+            paper = (
+                f"{_f(p.get('dwa', math.nan), 4):>12}{_f(p.get('improved-dwa', math.nan), 4):>18}"
+                f"{_f(p.get('reduction_pct', math.nan), 1) + '%':>11}"
+                if tag == "paper model"
+                else ""
+            )
+            print(
+                f"{label:<10}{_f(a['length'], 4) + ('' if a['success'] else '*'):>10}"
+                f"{_f(b['length'], 4) + ('' if b['success'] else '*'):>17}{_f(red, 1) + '%':>11}   {paper}"
+            )
     print("(* the run did not reach the goal: see the reasons below; no reduction is computed then)")
     n = out["seeds"]
     print(f"\nOver {n} seeds of the moving obstacles' phases per map (lengths and times: successful runs)")
@@ -256,7 +278,7 @@ def _delta_sweep(args: argparse.Namespace, paths: list[str], cfg: dict[str, Any]
         per_map = {Path(p).stem: _stats([r for r in sel if r["map"] == Path(p).stem]) for p in paths}
         table.append({"delta": d, "overall": _stats(sel), "maps": per_map})
     if args.json:
-        json.dump({"seeds": args.seeds, "settings": cfg, "sweep": table}, sys.stdout, default=lambda x: None)
+        json.dump(_clean({"seeds": args.seeds, "settings": cfg, "sweep": table}), sys.stdout)
         sys.stdout.write("\n")
         return 0
     names = [Path(p).stem for p in paths]

@@ -83,8 +83,8 @@ class DWAConfig:
         lo=0.0,
         hi=2.0,
         unit="s",
-        source="our choice: the usual DWA period (the MATLAB/PythonRobotics DWA the paper's "
-        "parameter set follows); also the prediction's integration step",
+        source="our choice: 0.1 s, the period of the common reference DWA implementations (e.g. "
+        "PythonRobotics); also the prediction's integration step",
         help="control period and prediction step",
     )
     predict_time: float = param(3.0, lo=0.0, hi=30.0, unit="s", source=PAPER, help="prediction horizon")
