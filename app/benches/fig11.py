@@ -14,12 +14,15 @@ import math
 import statistics
 import sys
 import time
+from typing import TYPE_CHECKING
 
 from planners.crossing.classify import IMPASSABLE, classify
 from planners.crossing.geometry import load_geometry
-from planners.crossing.simulator import SimResult, plan_crossing, simulate
 from planners.crossing.strategies import CrossingConfig, Scene, strategy_steps
 from planners.params import ParamError
+
+if TYPE_CHECKING:  # the simulator (numba) is imported when the bench runs, not when the CLI starts
+    from planners.crossing.simulator import SimResult
 
 NAME = "fig11"
 HELP = "Rebuild Fig. 11 (10 cm with strategy 1, 20 cm with strategy 2) and sweep h from 0 to 350 mm."
@@ -34,6 +37,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def _physics(h: float, strategy: str, cfg: CrossingConfig) -> tuple[SimResult, float]:
     """Simulate a strategy on a step regardless of Table I (to see where the physics stops)."""
+    from planners.crossing.simulator import simulate
+
     g = load_geometry()
     scene = Scene(h, g.main_axle_distance / 2 + cfg.start_gap)
     t0 = time.perf_counter()
@@ -53,6 +58,8 @@ def _cell(sim: SimResult) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
+    from planners.crossing.simulator import plan_crossing
+
     if args.step_mm <= 0:
         raise ParamError("--step-mm", f"must be > 0, got {args.step_mm}")
     if not 0 <= args.max_mm <= 1000:

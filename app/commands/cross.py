@@ -7,11 +7,14 @@ import csv
 import json
 import math
 import sys
+from typing import TYPE_CHECKING
 
 from planners.crossing.classify import check_height
-from planners.crossing.simulator import CrossingPlan, plan_crossing
 from planners.crossing.strategies import CrossingConfig
 from planners.params import ParamError, parse_assignments, with_overrides
+
+if TYPE_CHECKING:  # the simulator (numba) is imported when the command runs, not when the CLI starts
+    from planners.crossing.simulator import CrossingPlan
 
 NAME = "cross"
 HELP = (
@@ -177,6 +180,8 @@ def summary_lines(plan: CrossingPlan) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
+    from planners.crossing.simulator import plan_crossing
+
     h = check_height(args.height)
     length = parse_length(args.length)
     cfg = with_overrides(CrossingConfig(), parse_assignments(args.set))

@@ -1,36 +1,29 @@
 """Obstacle crossing (section 2.4 of the paper): robot geometry, Table I, strategy 1/2 sequences, a
-quasi-static side-view simulator and the crossing costs used by the global planner. See docs/crossing.md."""
+quasi-static side-view simulator and the crossing costs used by the global planner. See docs/crossing.md.
 
-from .classify import IMPASSABLE, STRATEGY_1, STRATEGY_2, check_height, classify
-from .cost import CrossingCostConfig, crossing_duration, step_cost_grid, strategy_for
-from .geometry import RobotGeometry, load_geometry
-from .simulator import CrossingPlan, SimResult, Timeline, plan_crossing, simulate
-from .strategies import CrossingConfig, Scene, Step, strategy_steps
-from .urdf import base_pose_matrix, build_urdf, flipper_joint_config, joint_names
+The names below are loaded lazily (importing the package stays cheap; the simulator pulls in numba):
 
-__all__ = [
-    "IMPASSABLE",
-    "STRATEGY_1",
-    "STRATEGY_2",
-    "CrossingConfig",
-    "CrossingCostConfig",
-    "CrossingPlan",
-    "RobotGeometry",
-    "Scene",
-    "SimResult",
-    "Step",
-    "Timeline",
-    "base_pose_matrix",
-    "build_urdf",
-    "check_height",
-    "classify",
-    "crossing_duration",
-    "flipper_joint_config",
-    "joint_names",
-    "load_geometry",
-    "plan_crossing",
-    "simulate",
-    "step_cost_grid",
-    "strategy_for",
-    "strategy_steps",
-]
+    from planners.crossing import plan_crossing, step_cost_grid, flipper_joint_config
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_NAMES = {
+    "classify": ("IMPASSABLE", "STRATEGY_1", "STRATEGY_2", "check_height", "classify"),
+    "cost": ("CrossingCostConfig", "crossing_duration", "step_cost_grid", "strategy_for"),
+    "geometry": ("RobotGeometry", "load_geometry"),
+    "simulator": ("CrossingPlan", "SimResult", "Timeline", "plan_crossing", "simulate"),
+    "strategies": ("CrossingConfig", "Scene", "Step", "strategy_steps"),
+    "urdf": ("base_pose_matrix", "build_urdf", "flipper_joint_config", "joint_names"),
+}
+_WHERE = {name: module for module, names in _NAMES.items() for name in names}
+__all__ = sorted(_WHERE)
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _WHERE:
+        raise AttributeError(f"module 'planners.crossing' has no attribute {name!r}")
+    return getattr(importlib.import_module(f"{__name__}.{_WHERE[name]}"), name)

@@ -12,8 +12,9 @@ face x_step (and ends at x_far for an obstacle of finite length), as a closed so
 A pose is (x, z, theta1) of the base point (midpoint of the main axles) plus the two flipper angles. Each
 simulator step:
 
-1. the commanded motion sets the flipper angles and the base's horizontal position x (the tracks drive the
-   base forward; contacts slide as needed, a quasi-static simplification);
+1. the commanded motion sets the flipper angles and the horizontal position of the CoG (the tracks push the
+   robot forward; with that force through the CoG the pitch is left to the contacts, which slide as needed --
+   a quasi-static simplification);
 2. for a pitch theta1, the robot is lowered until it touches: z*(theta1) is the lowest base height at which no
    part is below the terrain. Every part is convex and the terrain is piecewise flat, so the vertical gap of a
    part over a flat piece [a, b] is its lower outline at the point of [a, b] closest to its lowest point --
