@@ -370,7 +370,7 @@ class PlaybackPanel:
                     self._robots[loc].set_visible(False)
                 continue
             if loc not in self._robots:
-                self._robots[loc] = Robot(self.server, f"{name}/robot", RUN_COLOURS[loc], scale=max(r, 0.5))
+                self._robots[loc] = Robot(self.server, f"{name}/robot", RUN_COLOURS[loc])
             self._robots[loc].set_visible(True)
             if ep.global_paths:
                 scene.add_line_segments(
