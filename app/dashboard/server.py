@@ -543,6 +543,14 @@ class Dashboard:
                 anchor="center-center",
             )
         )
+        self._labels.append(
+            scene.add_label(
+                "/map/axes/yname",
+                "y (cells) ↑",
+                position=(-2.5 * r, (gm.height / 2) * r, 0.0),
+                anchor="center-center",
+            )
+        )
         fov = 50.0 * np.pi / 180.0
         pos, look = geo.look_down_camera(gm.width, gm.height, r, fov)
         self.server.initial_camera.position = pos

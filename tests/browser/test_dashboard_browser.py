@@ -199,3 +199,68 @@ def test_playback_runs_both_fused_simulations(live, browser):
     assert page.get_by_text("Last runs", exact=False).first.is_visible()
     live.shot(page, "playback")
     page.close()
+
+
+def test_click_and_drag_paints_a_stroke_that_undoes_in_one_step(live, browser):
+    page, client = live.open(browser)
+    st = live.dash.state
+    select_tool(page, "Toggle obstacle", "Toggle unknown obstacle")
+    row = 1
+    cells = [(x, row) for x in range(12, 18)]
+    assert all(st.gm.cells[row, x] == Cell.FREE for x, _ in cells)
+    before = st.gm.copy()
+    x0, y0 = live.screen_xy(page, client, cells[0])
+    x1, y1 = live.screen_xy(page, client, cells[-1])
+    page.mouse.move(x0, y0)
+    page.mouse.down()
+    for k in range(1, 21):
+        page.mouse.move(x0 + (x1 - x0) * k / 20, y0 + (y1 - y0) * k / 20)
+        page.wait_for_timeout(40)
+    page.mouse.up()
+    live.wait_for(
+        lambda: st.gm.cells[row, cells[-1][0]] == Cell.UNKNOWN, what="the stroke to reach the last cell"
+    )
+    painted = [x for x, _ in cells if st.gm.cells[row, x] == Cell.UNKNOWN]
+    assert len(painted) >= 4, painted  # the throttled pointer updates may skip a cell, but paint a stroke
+    live.idle()
+    st.undo()
+    assert st.gm == before  # the whole stroke was one undo step
+    select_tool(page, "Toggle unknown obstacle", "Toggle obstacle")
+    page.close()
+
+
+def test_the_step_height_slider_changes_the_classification(live, browser):
+    page, _ = live.open(browser)
+    open_tab(page, "Crossing")
+    cr = live.dash.crossing
+    live.wait_for(lambda: cr.data is not None, timeout=60, what="the first crossing result")
+    assert cr.data["classification"] == "strategy-1"  # 100 mm < h_max / 2
+    # The slider's own number box: type 200 mm (h_max/2 <= h <= h_max -> strategy 2, Table I).
+    box = widget(page, "Step height").locator("xpath=ancestor::div[contains(@class, 'mantine-Flex-root')][1]")
+    field = box.locator("input").last
+    field.fill("200")
+    field.press("Enter")
+    live.wait_for(
+        lambda: cr.data is not None and abs(cr.data["height"] - 0.2) < 1e-9,
+        timeout=60,
+        what="the crossing at 200 mm",
+    )
+    assert cr.data["classification"] == "strategy-2"
+    page.get_by_text("200 mm → strategy-2").first.wait_for(timeout=10_000)
+    page.close()
+
+
+def test_typing_a_parameter_value_replans(live, browser):
+    page, _ = live.open(browser)
+    open_tab(page, "Parameters")
+    st = live.dash.state
+    live.idle()
+    before = dict(live.dash.outcome.results["improved"].metrics)
+    field = widget(page, "repulsion_gain")
+    field.fill("9")
+    field.press("Enter")
+    live.wait_for(lambda: st.overrides.get("improved", {}).get("repulsion_gain") == 9.0, what="the new gain")
+    live.idle()
+    after = live.dash.outcome.results["improved"].metrics
+    assert after["cost"] != before["cost"]  # the repulsive cost is part of the search cost
+    page.close()
