@@ -11,6 +11,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 
 from planners.crossing.classify import IMPASSABLE, STRATEGY_1, STRATEGY_2, classify
@@ -378,3 +380,14 @@ def test_compiled_kernels_agree_with_the_readable_code():
             z = zk + rng.uniform(-0.05, 0.05)
             ref = float(min_gap(G, scene, xk, z, np.array([p]), front, rear)[0])
             assert float(np.min(part_gaps(G, scene, xk, z, p, front, rear))) == pytest.approx(ref, abs=1e-12)
+
+
+@settings(max_examples=3, deadline=None, derandomize=True)
+@given(h=st.floats(min_value=0.0, max_value=0.30, allow_nan=False))
+def test_any_height_up_to_h_max_is_crossed_cleanly(h):
+    """Property: for any h in [0, h_max], the Table I strategy crosses, ends on top with a positive margin,
+    and every sample of the timeline passes the independent geometry checks."""
+    plan = plan_crossing(h, G)
+    assert plan.passable, plan.reason
+    assert plan.sim.on_top and plan.sim.min_margin > 0
+    check_timeline(plan.sim, Scene(h, X_STEP))
