@@ -24,10 +24,15 @@ simulator step:
    the robot jump through barriers).
 
 The step's result is rejected (the crossing fails) when it is not a quasi-static motion: the base height
-jumps (a part ran into a vertical face: *blocked*), the pitch runs away (*tipping*), or the CoG does not lie
-over the span of the supporting contacts (the static stability margin is negative). The contacts are the
-parts whose vertical gap to a terrain surface (ground, step edge, step top, far edge, far ground) is below
-a tolerance; their x extent is the support span.
+jumps, or a wheel touches a step edge with its centre below it (a part ran into a vertical face: *blocked*);
+the pitch runs away (*tipping*); or the CoG does not lie over the span of the supporting contacts (the static
+stability margin is negative; such a pose is not recorded). The contacts are the parts whose vertical gap to a
+terrain surface (ground, step edge, step top, far edge, far ground) is below a tolerance; their x extent is
+the support span. A flipper in "maintain contact" mode holds its angle during a move, then follows the terrain
+down (never lifting the robot).
+
+The hot loops (`_part_gaps_kernel`, `_energy_kernel`, `_settle_kernel`) are numba twins of the readable numpy
+functions `min_gap` / `rest_height` beside them; a test checks that they agree.
 """
 
 from __future__ import annotations
