@@ -173,6 +173,8 @@ def search(
     closed,  # uint8 [H*W] out (expanded mask)
 ):
     N = W * H
+    use_extra = extra.shape[0] == N
+    use_levels = level.shape[0] == N
     for i in range(N):
         parent[i] = -1
         gcost[i] = np.inf
@@ -277,8 +279,10 @@ def search(
                 step = ring_cost[m]
             if closed[nb] == 1:
                 continue
-            ng = g_node + step + extra[nb]
-            if level[nb] != level[node]:
+            ng = g_node + step
+            if use_extra:
+                ng += extra[nb]
+            if use_levels and level[nb] != level[node]:
                 ng += enter[nb]
             if ng < gcost[nb]:
                 gcost[nb] = ng
@@ -428,9 +432,13 @@ def run_search(
     (found, cells (m, 2) int [x, y], cost, expanded, generated, closed mask [H, W] bool)."""
     H, W = blocked.shape
     b = np.ascontiguousarray(blocked, dtype=np.uint8).ravel()
-    ex = np.zeros(H * W) if extra is None else np.ascontiguousarray(extra, dtype=np.float64).ravel()
-    lv = np.zeros(H * W, np.int64) if level is None else np.ascontiguousarray(level, dtype=np.int64).ravel()
-    en = np.zeros(H * W) if enter is None else np.ascontiguousarray(enter, dtype=np.float64).ravel()
+    # arrays that are absent (or all zero) are passed empty, and the kernel skips reading them
+    ex = np.zeros(0) if extra is None else np.ascontiguousarray(extra, dtype=np.float64).ravel()
+    if level is None or enter is None or not level.any():
+        lv, en = np.zeros(0, np.int64), np.zeros(0)
+    else:
+        lv = np.ascontiguousarray(level, dtype=np.int64).ravel()
+        en = np.ascontiguousarray(enter, dtype=np.float64).ravel()
     jb = b if jump_block is None else np.ascontiguousarray(jump_block, dtype=np.uint8).ravel()
     need_sat = use_p_weight or adaptive
     sat = summed_area_table(blocked if p_mask is None else p_mask) if need_sat else np.zeros(1, np.int64)
