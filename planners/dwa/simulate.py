@@ -165,20 +165,28 @@ class _Route:
     def remaining(self, x: float, y: float) -> float:
         return float(math.hypot(self.pts[self.i, 0] - x, self.pts[self.i, 1] - y) + self.rem_after[self.i])
 
-    def speed_cap(self, x: float, y: float, robot: RobotLimits, sim: SimConfig) -> float:
+    def speed_cap(self, x: float, y: float, th: float, robot: RobotLimits, sim: SimConfig) -> float:
         """The fastest the robot may go now and still stop at the goal and take the route's turns.
 
         The route is resampled every 0.1 m; at each point k the total turning of the route within
         ±`waypoint_radius` (d) of it, Δψ_k, needs a turning radius of at most R_k = 2d / Δψ_k (a circular arc
         of length 2d), i.e. v_k <= ω_max·R_k; at the goal v = 0. Braking at `acc` over the route distance
-        s_k from the robot: v <= sqrt(v_k² + 2·acc·s_k); the cap is the minimum over the points ahead."""
+        s_k from the robot: v <= sqrt(v_k² + 2·acc·s_k); the cap is the minimum over the points ahead.
+        And the sub-goal itself, at distance D and bearing error Δ from the heading, is on the circle of
+        radius D / (2 sin Δ) tangent to the heading (D / 2 once it is behind): v <= ω_max times that."""
         if self._profile is None:
             self._profile = self._turn_profile(robot, sim)
         along, vk = self._profile
-        here = self.along_wp[self.i] - math.hypot(self.pts[self.i, 0] - x, self.pts[self.i, 1] - y)
+        tx, ty = self.pts[self.i]
+        dist = math.hypot(tx - x, ty - y)
+        here = self.along_wp[self.i] - dist
         ahead = along >= here
         s = np.maximum(along[ahead] - here, 0.0)
-        return float(np.min(np.sqrt(vk[ahead] ** 2 + 2.0 * robot.acc * s)))
+        cap = float(np.min(np.sqrt(vk[ahead] ** 2 + 2.0 * robot.acc * s)))
+        err = abs(float(wrap(math.atan2(ty - y, tx - x) - th)))
+        if err > 1e-9 and dist > 1e-9:
+            cap = min(cap, robot.w_max * dist / (2.0 * math.sin(min(err, math.pi / 2))))
+        return cap
 
     def _turn_profile(self, robot: RobotLimits, sim: SimConfig) -> tuple[np.ndarray, np.ndarray]:
         h = 0.1
@@ -429,7 +437,7 @@ class _Simulation:
                     obs,
                     route.target(),
                     start,
-                    speed_cap=route.speed_cap(x, y, robot, sim) if sim.route_braking else None,
+                    speed_cap=route.speed_cap(x, y, th, robot, sim) if sim.route_braking else None,
                 )
                 if self.record_steps:
                     self.step_log.append((t, sr, self.world.local_blocked.copy(), per, route.target()))
