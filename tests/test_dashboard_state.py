@@ -360,3 +360,29 @@ def test_reduction_pct_edge_cases():
     assert reduction_pct(0, 5) is None
     assert reduction_pct(None, 5) is None
     assert reduction_pct(4, 6) == -50.0
+
+
+# ------------------------------------------------------------------------------------------ real planners
+def test_run_planners_reports_no_path_and_bad_input_as_lines_not_exceptions():
+    from app.dashboard.planning import PlanRequest, run_planners, status_lines
+
+    gm = empty_map(10, 10, start=(1, 1), goal=(8, 8))
+    gm.cells[:, 5] = Cell.OBSTACLE  # a full wall: no path
+    out = run_planners(PlanRequest(gm, ("astar", "improved")))
+    assert not out.errors
+    assert not out.results["astar"].found and not out.results["improved"].found
+    lines = status_lines(out, ("astar", "improved"))
+    assert any("A* algorithm: no path" in ln for ln in lines)
+    _, rows = metrics_rows(out)
+    assert rows[1][1:3] == ["no path", "no path"]
+
+    bad = empty_map(10, 10, start=(1, 1), goal=(8, 8))
+    bad.cells[8, 8] = Cell.OBSTACLE  # goal on an obstacle
+    out = run_planners(PlanRequest(bad, ("astar", "improved")))
+    assert "goal" in out.errors["map"] and not out.results
+    assert status_lines(out, ("astar",))[0].startswith("map: ")
+
+    out = run_planners(
+        PlanRequest(empty_map(6, 6, start=(0, 0), goal=(5, 5)), ("astar",), {"astar": {"heuristic": "bogus"}})
+    )
+    assert "heuristic" in out.errors["astar"]

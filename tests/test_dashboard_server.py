@@ -1,0 +1,133 @@
+"""The live Dashboard without a browser: its click and drag handlers (events as viser delivers them, including
+a batched-mesh click without an instance index), re-planning on edits and dropping stale results."""
+
+from __future__ import annotations
+
+import socket
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pytest
+
+from app.dashboard.planning import PlanOutcome
+from app.dashboard.server import create_dashboard
+from planners.grid import Cell, GridMap
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@dataclass
+class FakeCamera:
+    position: tuple[float, float, float]
+
+
+@dataclass
+class FakeClient:
+    camera: FakeCamera
+    notes: list[str]
+
+    def add_notification(self, title: str, body: str, **_: Any) -> None:
+        self.notes.append(body)
+
+
+@dataclass
+class Click:
+    ray_origin: tuple[float, float, float]
+    ray_direction: tuple[float, float, float]
+    instance_index: int | None
+    client: Any
+
+
+@dataclass
+class Drag:
+    phase: str
+    start_position: tuple[float, float, float]
+    end_position: tuple[float, float, float]
+    instance_index: int | None
+    client: Any
+
+
+def wait_drawn(dash, timeout=60.0):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if dash.drawn_version == dash.state.version and dash.worker.wait_idle(0.01):
+            return
+        time.sleep(0.01)
+    raise AssertionError("not redrawn")
+
+
+@pytest.fixture(scope="module")
+def dash():
+    cells = np.zeros((12, 12), dtype=np.uint8)
+    gm = GridMap(cells=cells, resolution=0.5, start=(0, 0), goal=(11, 11), name="server-test")
+    server, d = create_dashboard(gm, port=free_port())
+    wait_drawn(d)
+    yield d
+    d.close()
+    server.stop()
+
+
+def test_a_click_without_an_instance_maps_through_the_ray(dash):
+    st = dash.state
+    client = FakeClient(FakeCamera((0.0, 0.0, 10.0)), [])
+    # Cell (4, 6) at resolution 0.5 is centred at (2.0, 3.0) m; an oblique ray from (0, 0, 10) through it.
+    target = np.array([2.0, 3.0, 0.0])
+    origin = np.array([0.0, 0.0, 10.0])
+    dash._on_grid_click(Click(tuple(origin), tuple(target - origin), None, client))
+    assert st.gm.cells[6, 4] == Cell.OBSTACLE
+    wait_drawn(dash)
+    res = dash.outcome.results["astar"]
+    assert (4, 6) not in {tuple(int(v) for v in c) for c in res.raw_path}
+    st.undo()
+    wait_drawn(dash)
+
+
+def test_a_click_off_the_map_is_reported_and_changes_nothing(dash):
+    client = FakeClient(FakeCamera((0.0, 0.0, 10.0)), [])
+    v = dash.state.version
+    dash._on_grid_click(Click((-5.0, -5.0, 10.0), (0.0, 0.0, -1.0), None, client))
+    assert dash.state.version == v
+    assert client.notes and "not on a map cell" in client.notes[0]
+
+
+def test_a_drag_paints_cells_under_the_pointer_in_one_undo_step(dash):
+    st = dash.state
+    before = st.gm.copy()
+    cam = (3.0, 1.0, 8.0)
+    client = FakeClient(FakeCamera(cam), [])
+
+    def on_ray(cell):  # a point on the camera ray through cell's centre (what viser's drag plane gives)
+        c = np.array([cell[0] * 0.5, cell[1] * 0.5, 0.0])
+        return tuple(np.array(cam) + 0.7 * (c - np.array(cam)))
+
+    dash._on_grid_drag(Drag("start", on_ray((2, 3)), on_ray((2, 3)), 3 * 12 + 2, client))
+    for x in range(3, 8):
+        dash._on_grid_drag(Drag("update", on_ray((2, 3)), on_ray((x, 3)), 3 * 12 + 2, client))
+    dash._on_grid_drag(Drag("end", on_ray((2, 3)), on_ray((7, 3)), 3 * 12 + 2, client))
+    assert list(st.gm.cells[3, 2:8]) == [Cell.OBSTACLE] * 6
+    st.undo()
+    assert st.gm == before
+    wait_drawn(dash)
+
+
+def test_a_result_for_an_old_version_is_not_drawn(dash):
+    wait_drawn(dash)
+    shown = dash.outcome
+    dash._deliver(dash.state.version - 1, PlanOutcome({}, {"map": "stale"}))
+    assert dash.outcome is shown and dash.drawn_version == dash.state.version
+
+
+def test_parameter_widgets_are_generated_from_the_specs(dash):
+    from planners.improved import ImprovedConfig
+    from planners.params import specs
+
+    names = {n for g, n in dash._param_widgets if g == "improved"}
+    assert names == {s.name for s in specs(ImprovedConfig)}
+    assert ("dwa", "critics") not in dash._param_widgets
+    assert ("dwa", "alpha") in dash._param_widgets and ("robot", "v_max") in dash._param_widgets
