@@ -12,7 +12,13 @@ import yourdfpy
 
 from planners.crossing.geometry import ROBOT_YAML, RobotGeometry, load_geometry
 from planners.crossing.simulator import body_points
-from planners.crossing.urdf import base_pose_matrix, build_urdf, flipper_joint_config, joint_names
+from planners.crossing.urdf import (
+    animation_frames,
+    base_pose_matrix,
+    build_urdf,
+    flipper_joint_config,
+    joint_names,
+)
 from planners.params import ParamError
 
 URDF_PATH = Path(__file__).resolve().parents[1] / "assets" / "trenchnav_robot.urdf"
@@ -206,6 +212,24 @@ def test_base_pose_matrix_pitch_is_nose_up(g):
     assert front_axle[2] == pytest.approx(0.3 + g.main_axle_distance / 2 * math.sin(th))
     assert front_axle[0] == pytest.approx(1.0 + g.main_axle_distance / 2 * math.cos(th))
     assert np.allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3))
+
+
+def test_animation_frames_pose_the_urdf_from_a_timeline(g, urdf):
+    from planners.crossing.simulator import plan_crossing
+
+    sim = plan_crossing(0.1, g).sim
+    frames = animation_frames(sim, g)
+    assert len(frames) == len(sim.timeline)
+    first, last = frames[0], frames[-1]
+    assert first["label"] == "a" and last["label"] == "h" and first["description"] == sim.phases[0][1]
+    assert np.allclose(first["base"][:3, 3], [0.0, 0.0, g.wheel_radius])
+    assert last["base"][2, 3] == pytest.approx(0.1 + g.wheel_radius, abs=1e-3)
+    k = int(np.argmax(sim.timeline.pitch))
+    urdf.update_cfg(frames[k]["joints"])
+    # the world height of the rear-axle tracker target through the URDF equals the timeline's z_rear_point
+    target = _visual(urdf, "base_link", "tracker_target")
+    T = frames[k]["base"] @ target.origin
+    assert T[2, 3] == pytest.approx(sim.timeline.z_rear_point[k], abs=1e-9)
 
 
 def test_flipper_joint_config_rejects_angles_outside_the_limits(g):

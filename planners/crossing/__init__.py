@@ -17,7 +17,7 @@ _NAMES = {
     "geometry": ("RobotGeometry", "load_geometry"),
     "simulator": ("CrossingPlan", "SimResult", "Timeline", "plan_crossing", "simulate"),
     "strategies": ("CrossingConfig", "Scene", "Step", "strategy_steps"),
-    "urdf": ("base_pose_matrix", "build_urdf", "flipper_joint_config", "joint_names"),
+    "urdf": ("animation_frames", "base_pose_matrix", "build_urdf", "flipper_joint_config", "joint_names"),
 }
 _WHERE = {name: module for module, names in _NAMES.items() for name in names}
 __all__ = sorted(_WHERE)

@@ -76,6 +76,27 @@ def base_pose_matrix(x: float, z: float, pitch: float) -> np.ndarray:
     return np.array([[c, 0.0, -s, x], [0.0, 1.0, 0.0, 0.0], [s, 0.0, c, z], [0.0, 0.0, 0.0, 1.0]])
 
 
+def animation_frames(sim, geometry: RobotGeometry | None = None) -> list[dict]:
+    """One frame per timeline sample of a `SimResult`, ready to pose the URDF (e.g. viser's ViserUrdf):
+    ``{"t", "base": 4x4 base_link pose, "joints": {joint: angle}, "label", "description", "contacts"}``."""
+    g = geometry or load_geometry()
+    tl = sim.timeline
+    frames = []
+    for k in range(len(tl)):
+        label, desc = sim.phases[tl.phase[k]][:2] if tl.phase[k] < len(sim.phases) else ("", "")
+        frames.append(
+            {
+                "t": float(tl.t[k]),
+                "base": base_pose_matrix(float(tl.x[k]), float(tl.z[k]), float(tl.pitch[k])),
+                "joints": flipper_joint_config(float(tl.front[k]), float(tl.rear[k]), g),
+                "label": label,
+                "description": desc,
+                "contacts": tl.contacts[k],
+            }
+        )
+    return frames
+
+
 # ---------------------------------------------------------------------------------------------------------
 def _f(v: float) -> str:
     return f"{v:.6g}"
