@@ -101,8 +101,9 @@ def run(args: argparse.Namespace) -> int:
             for pname, _ in PLANNERS:
                 row[pname]["ratio_vs_pyastar2d"] = row[pname]["median_ms"] / row["pyastar2d"]["median_ms"]
         rows.append(row)
+    mem = memory_1024()
     if args.json:
-        print(json.dumps(rows))
+        print(json.dumps({"speed": rows, "memory_1024": mem}))
         return 0
     print("Planning speed: median ms per problem (ratio ours / pyastar2d), expansions per second")
     print("astar = octile + nocut (exact MovingAI optimum); pyastar2d: diagonal cost 1, easier problem\n")
@@ -121,4 +122,38 @@ def run(args: argparse.Namespace) -> int:
         pytxt = f"{py['median_ms']:.3f}" if py else "not installed"
         line += f"{pytxt:>14}"
         print(line)
+    print("\nMemory on a 1024x1024 random map (density 0.2), peak traced allocation of one plan():")
+    for name, v in mem.items():
+        print(
+            f"  {name:<10} {v['peak_mb']:7.1f} MB  = {v['bytes_per_cell']:5.1f} bytes per cell, "
+            f"+ open list <= {v['heap_bound_mb']:.1f} MB inside the kernel (expanded {v['expanded']})"
+        )
     return 0
+
+
+def memory_1024() -> dict:
+    """Peak memory of one plan on a 1024 x 1024 map, traced by tracemalloc (numpy's buffers included):
+    it stays at a few numpy arrays per cell, with no Python object per cell or node."""
+    import tracemalloc
+
+    from planners.grid import random_map
+
+    gm = random_map(1024, 1024, 0.2, seed=1)
+    out = {}
+    for pname, sets in PLANNERS:
+        planner = make_planner(pname, sets)
+        planner.plan(gm)
+        tracemalloc.start()
+        r = planner.plan(gm)
+        _, peak = tracemalloc.get_traced_memory()
+        tracemalloc.stop()
+        # the open list lives inside the numba kernel (not traced): 4 arrays of 8 bytes per pushed node,
+        # at most `generated` entries (doubling growth: at most 2x that capacity)
+        heap = 2 * 32 * r.metrics["generated"]
+        out[pname] = {
+            "peak_mb": peak / 2**20,
+            "bytes_per_cell": peak / gm.cells.size,
+            "heap_bound_mb": heap / 2**20,
+            "expanded": r.metrics["expanded"],
+        }
+    return out
