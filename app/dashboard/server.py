@@ -766,6 +766,16 @@ class Dashboard:
             if tuple(self.cross_dd.options) != labels:
                 self.cross_dd.options = labels
                 self.cross_dd.value = labels[0]
+            crossings = res.crossings if res else []
+            pts = np.array([[c.cell[0] * r, c.cell[1] * r, 0.2 * r] for c in crossings], dtype=np.float32)
+            scene.add_point_cloud(
+                "/paths/crossings",
+                pts if len(pts) else np.zeros((1, 3), np.float32),
+                colors=(120, 60, 10),
+                point_size=0.9 * r,
+                point_shape="diamond",
+                visible=bool(len(pts)),
+            )
             # table and status
             if out is None:
                 self.table.content = "<p>planning…</p>"
@@ -779,6 +789,11 @@ class Dashboard:
                     if lines
                     else f"Both paths found; planned in {out.elapsed_ms:.1f} ms."
                 )
+
+    def reset_camera(self, client: viser.ClientHandle) -> None:
+        """Point a client's camera back at the whole map (the crossing view moves it)."""
+        client.camera.position = self.server.initial_camera.position
+        client.camera.look_at = self.server.initial_camera.look_at
 
     @staticmethod
     def _crossing_label(c: Any) -> str:

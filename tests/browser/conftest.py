@@ -95,7 +95,6 @@ class Live:
         assert client is not None, "the page connected no websocket client"
         wait_for(lambda: client.camera is not None and client.camera.aspect > 0)
         # Close the "software WebGL" notification, which covers the top-left of the map.
-        time.sleep(0.3)
         for btn in page.locator(".mantine-Notification-closeButton").all():
             with contextlib.suppress(Exception):
                 btn.click(timeout=2000)
@@ -124,6 +123,23 @@ class Live:
         return box["x"] + u * box["width"], box["y"] + v * box["height"]
 
     repo = REPO
+    _shared: tuple[object, object] | None = None
+
+    def shared(self, browser) -> tuple[object, object]:
+        """The module's one page (opening a page costs seconds with software WebGL), back on the Map tab."""
+        if self._shared is None or self._shared[0].is_closed():
+            self._shared = self.open(browser)
+        page, client = self._shared
+        for btn in page.locator(".mantine-Notification-closeButton").all():  # earlier tests' notifications
+            with contextlib.suppress(Exception):
+                btn.click(timeout=1000)
+        page.get_by_role("tab", name="Map").click()
+        self.dash.reset_camera(client)  # the crossing view moves the camera
+        wait_for(
+            lambda: np.allclose(client.camera.position, self.server.initial_camera.position, atol=1e-3),
+            what="the camera to reset",
+        )
+        return self._shared
 
     @staticmethod
     def wait_for(pred, timeout: float = 20.0, what: str = "condition") -> None:

@@ -32,7 +32,7 @@ def table_text(page) -> str:
 
 
 def test_page_loads_with_all_panels(live, browser):
-    page, _ = live.open(browser)
+    page, _ = live.shared(browser)
     for tab in ("Map", "Planning", "Parameters", "Playback", "Crossing"):
         assert page.get_by_role("tab", name=tab).is_visible()
     for text in ("Tool", "Undo", "Upload map", "Save YAML", "Download YAML", "Bundled map"):
@@ -52,11 +52,10 @@ def test_page_loads_with_all_panels(live, browser):
     path = live.shot(page, "planning")
     (live.repo / "docs" / "screenshots").mkdir(parents=True, exist_ok=True)
     shutil.copy(path, live.repo / "docs" / "screenshots" / "planning.png")
-    page.close()
 
 
 def test_click_on_the_path_blocks_it_and_the_table_changes(live, browser):
-    page, client = live.open(browser)
+    page, client = live.shared(browser)
     open_tab(page, "Planning")
     page.locator("#metrics-table").wait_for()
     before_table = table_text(page)
@@ -77,11 +76,10 @@ def test_click_on_the_path_blocks_it_and_the_table_changes(live, browser):
     new_path = live.dash.outcome.results["improved"].raw_path
     assert cell not in {tuple(int(v) for v in c) for c in new_path}
     live.shot(page, "after-click")
-    page.close()
 
 
 def test_two_pages_see_each_others_edits(live, browser):
-    a, ca = live.open(browser)
+    a, ca = live.shared(browser)
     b, _ = live.open(browser)
     st = live.dash.state
     info_b = b.get_by_text("dynamic obstacle(s)").first
@@ -94,12 +92,11 @@ def test_two_pages_see_each_others_edits(live, browser):
     live.wait_for(lambda: "goal (15, 3)" in info_b.inner_text(), what="page B to show page A's edit")
     assert info_b.inner_text() != before
     select_tool(a, "Set goal", "Toggle obstacle")
-    a.close()
     b.close()
 
 
 def test_start_on_an_obstacle_is_refused_with_a_notification(live, browser):
-    page, client = live.open(browser)
+    page, client = live.shared(browser)
     st = live.dash.state
     ys, xs = np.nonzero(st.gm.cells == Cell.OBSTACLE)
     cell = (int(xs[0]), int(ys[0]))
@@ -110,11 +107,10 @@ def test_start_on_an_obstacle_is_refused_with_a_notification(live, browser):
     assert st.gm == before
     live.shot(page, "start-on-obstacle")
     select_tool(page, "Set start", "Toggle obstacle")
-    page.close()
 
 
 def test_upload_over_the_limit_is_refused(live, browser, tmp_path):
-    page, _ = live.open(browser)
+    page, _ = live.shared(browser)
     st = live.dash.state
     before = st.gm.copy()
     big = tmp_path / "big.map"
@@ -124,11 +120,10 @@ def test_upload_over_the_limit_is_refused(live, browser, tmp_path):
     fc.value.set_files(str(big))
     page.get_by_text("exceeds the upload limit").first.wait_for(timeout=10_000)
     assert st.gm == before
-    page.close()
 
 
 def test_nan_in_a_number_field_is_refused(live, browser):
-    page, _ = live.open(browser)
+    page, _ = live.shared(browser)
     open_tab(page, "Parameters")
     st = live.dash.state
     before = dict(st.overrides)
@@ -137,11 +132,10 @@ def test_nan_in_a_number_field_is_refused(live, browser):
     field.press("Enter")
     page.get_by_text("Parameter not applied").first.wait_for(timeout=10_000)
     assert st.overrides == before
-    page.close()
 
 
 def test_setting_a_parameter_replans(live, browser):
-    page, _ = live.open(browser)
+    page, _ = live.shared(browser)
     open_tab(page, "Parameters")
     st = live.dash.state
     live.idle()
@@ -154,11 +148,10 @@ def test_setting_a_parameter_replans(live, browser):
     live.idle()
     after = live.dash.outcome.results["improved"].metrics
     assert after["turns"] >= before["turns"] and after != before
-    page.close()
 
 
 def test_crossing_animation_plays_and_the_joint_state_advances(live, browser):
-    page, _ = live.open(browser)
+    page, _ = live.shared(browser)
     open_tab(page, "Crossing")
     cr = live.dash.crossing
     live.wait_for(
@@ -182,11 +175,10 @@ def test_crossing_animation_plays_and_the_joint_state_advances(live, browser):
     assert page.get_by_text("Pitch against time (Fig. 11)").first.is_visible()
     path = live.shot(page, "crossing")
     shutil.copy(path, live.repo / "docs" / "screenshots" / "crossing.png")
-    page.close()
 
 
 def test_playback_runs_both_fused_simulations(live, browser):
-    page, _ = live.open(browser)
+    page, _ = live.shared(browser)
     open_tab(page, "Playback")
     pb = live.dash.playback
     page.get_by_text("Run both simulations", exact=True).click()
@@ -198,11 +190,10 @@ def test_playback_runs_both_fused_simulations(live, browser):
     live.wait_for(lambda: pb.clock.t > 2.0, timeout=30, what="playback to advance")
     assert page.get_by_text("Last runs", exact=False).first.is_visible()
     live.shot(page, "playback")
-    page.close()
 
 
 def test_click_and_drag_paints_a_stroke_that_undoes_in_one_step(live, browser):
-    page, client = live.open(browser)
+    page, client = live.shared(browser)
     st = live.dash.state
     select_tool(page, "Toggle obstacle", "Toggle unknown obstacle")
     row = 1
@@ -226,11 +217,10 @@ def test_click_and_drag_paints_a_stroke_that_undoes_in_one_step(live, browser):
     st.undo()
     assert st.gm == before  # the whole stroke was one undo step
     select_tool(page, "Toggle unknown obstacle", "Toggle obstacle")
-    page.close()
 
 
 def test_the_step_height_slider_changes_the_classification(live, browser):
-    page, _ = live.open(browser)
+    page, _ = live.shared(browser)
     open_tab(page, "Crossing")
     cr = live.dash.crossing
     live.wait_for(lambda: cr.data is not None, timeout=60, what="the first crossing result")
@@ -247,20 +237,57 @@ def test_the_step_height_slider_changes_the_classification(live, browser):
     )
     assert cr.data["classification"] == "strategy-2"
     page.get_by_text("200 mm → strategy-2").first.wait_for(timeout=10_000)
-    page.close()
 
 
 def test_typing_a_parameter_value_replans(live, browser):
-    page, _ = live.open(browser)
+    from planners.base import make_planner
+
+    page, _ = live.shared(browser)
     open_tab(page, "Parameters")
     st = live.dash.state
     live.idle()
-    before = dict(live.dash.outcome.results["improved"].metrics)
-    field = widget(page, "repulsion_gain")
-    field.fill("9")
+    over = dict(st.overrides.get("improved", {}))
+    # Expected values from the planner itself, independent of the dashboard: p_floor = 1 makes the Eq. 3
+    # weight 1 (plain A* ordering); the paper's weighting expands fewer nodes on this map.
+    gm = st.gm.copy()
+    default = make_planner("improved", over).plan(gm).metrics
+    expected = make_planner("improved", {**over, "p_floor": 1.0}).plan(gm).metrics
+    assert expected["expanded"] != default["expanded"], (
+        "p_floor must matter on this map for the test to mean much"
+    )
+    field = widget(page, "p_floor")
+    field.fill("1")
     field.press("Enter")
-    live.wait_for(lambda: st.overrides.get("improved", {}).get("repulsion_gain") == 9.0, what="the new gain")
+    live.wait_for(lambda: st.overrides.get("improved", {}).get("p_floor") == 1.0, what="the new p_floor")
     live.idle()
     after = live.dash.outcome.results["improved"].metrics
-    assert after["cost"] != before["cost"]  # the repulsive cost is part of the search cost
-    page.close()
+    assert after["expanded"] == expected["expanded"] and after["length"] == expected["length"]
+
+
+def test_a_bundled_map_with_steps_and_its_crossings_play_from_the_planning_view(live, browser):
+    # Runs last: it replaces the module's map with the bundled junction_step map.
+    page, _ = live.shared(browser)
+    st = live.dash.state
+    widget(page, "Bundled map").click()
+    page.get_by_role("option", name="junction_step", exact=True).click()
+    page.get_by_text("Load bundled map", exact=True).click()
+    live.wait_for(lambda: st.gm.name == "junction_step", what="the bundled map to load")
+    live.idle()
+    res = live.dash.outcome.results["improved"]
+    assert res.found and res.crossings, "the junction_step map's improved path crosses its steps"
+    open_tab(page, "Planning")
+    page.get_by_text("Crossings on the improved path").first.click()  # open the folder
+    first = res.crossings[0]
+    page.get_by_text("Play crossing in 3-D", exact=True).click()
+    cr = live.dash.crossing
+    live.wait_for(
+        lambda: (
+            cr.data is not None
+            and abs(cr.data["height"] - round(first.height * 1000 / 5) * 5 / 1000) < 1e-9
+            and cr.clock.t > 1.0
+        ),
+        timeout=60,
+        what="the path's first crossing to play",
+    )
+    assert cr.data["strategy"] == first.strategy
+    live.shot(page, "crossing-from-planning")
