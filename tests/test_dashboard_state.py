@@ -386,3 +386,12 @@ def test_run_planners_reports_no_path_and_bad_input_as_lines_not_exceptions():
         PlanRequest(empty_map(6, 6, start=(0, 0), goal=(5, 5)), ("astar",), {"astar": {"heuristic": "bogus"}})
     )
     assert "heuristic" in out.errors["astar"]
+
+
+def test_pct_text_never_shows_negative_zero():
+    from app.dashboard.planning import pct_text
+
+    assert pct_text(None) == "—"
+    assert pct_text(-0.00001) == "0.0%"
+    assert pct_text(58.4158) == "58.4%"
+    assert pct_text(-3.46) == "-3.5%"

@@ -135,7 +135,6 @@ class CrossingPanel:
             title="Pitch against time (Fig. 11)",
             aspect=2.0,
             scales={"x": {"time": False}},
-            visible=False,
         )
         self.z_plot = gui.add_uplot(
             data=(np.zeros(2), np.zeros(2)),
@@ -146,7 +145,6 @@ class CrossingPanel:
             title="Rear-point height z against time (Fig. 11)",
             aspect=2.0,
             scales={"x": {"time": False}},
-            visible=False,
         )
         from .server import _guard
 
@@ -232,7 +230,7 @@ class CrossingPanel:
             if res is None:
                 self.clock = Clock()
                 self.result_md.content = ""
-                self.pitch_plot.visible = self.z_plot.visible = False
+                self.pitch_plot.data = self.z_plot.data = (np.zeros(2), np.zeros(2))
                 self.caption.content = ""
                 self.state_md.content = ""
                 self._draw_scene_static()
@@ -243,7 +241,6 @@ class CrossingPanel:
             self.scrub.value = 0.0
             self.pitch_plot.data = (np.asarray(tl.t, float), np.degrees(np.asarray(tl.pitch, float)))
             self.z_plot.data = (np.asarray(tl.t, float), np.asarray(tl.z_rear_point, float))
-            self.pitch_plot.visible = self.z_plot.visible = True
             self.result_md.content = (
                 f"Peak pitch **{math.degrees(res.peak_pitch):.1f}°**, minimum stability margin "
                 f"**{res.min_margin * 1000:.0f} mm**, {len(res.phases)} phases, "

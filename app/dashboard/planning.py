@@ -184,6 +184,14 @@ def reduction_pct(base: float | None, new: float | None) -> float | None:
     return (b - n) / b * 100.0
 
 
+def pct_text(red: float | None) -> str:
+    """A reduction as text with one decimal; "—" when undefined; never "-0.0%"."""
+    if red is None:
+        return "—"
+    t = f"{red:.1f}%"
+    return "0.0%" if t == "-0.0%" else t
+
+
 def _fmt(v: Any, decimals: int) -> str:
     if v is None:
         return "—"
@@ -229,7 +237,7 @@ def metrics_rows(
     rows = []
     for key, label, dec in TABLE2_ROWS:
         red = reduction_pct(value(base, key), value(improved, key))
-        row = [label, cell(base, key, dec), cell(improved, key, dec), "—" if red is None else f"{red:.1f}%"]
+        row = [label, cell(base, key, dec), cell(improved, key, dec), pct_text(red)]
         row += [cell(c, key, dec) for c in cols[2:]]
         rows.append(row)
     return header, rows

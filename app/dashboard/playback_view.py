@@ -24,7 +24,7 @@ import viser.uplot as uplot
 from planners.params import with_overrides
 
 from . import geometry as geo
-from .planning import LatestWorker, reduction_pct, table_html
+from .planning import LatestWorker, pct_text, reduction_pct, table_html
 from .robot import Robot
 
 LOCALS = ("dwa", "improved-dwa")
@@ -81,8 +81,7 @@ def table4_rows(episodes: dict[str, Any], map_label: str) -> tuple[list[str], li
         f"{map_label} path length (grids)",
         "Time (s)",
         "Outcome",
-        "Min clearance static (m)",
-        "Min clearance dynamic (m)",
+        "Min clearance static / dynamic (m)",
         "Replans",
     ]
     rows = []
@@ -96,17 +95,14 @@ def table4_rows(episodes: dict[str, Any], map_label: str) -> tuple[list[str], li
                 f"{ep.length_grid:.4f}",
                 f"{ep.time_s:.1f}",
                 "goal" if ep.success else ep.reason,
-                _m(ep.min_clearance_static),
-                _m(ep.min_clearance_dynamic),
+                f"{_m(ep.min_clearance_static)} / {_m(ep.min_clearance_dynamic)}",
                 str(ep.replans),
             ]
         )
     a, b = episodes.get("dwa"), episodes.get("improved-dwa")
     if a is not None and b is not None:
         red = reduction_pct(a.length_grid, b.length_grid)
-        rows.append(
-            ["Percentage reduction in path length", "—" if red is None else f"{red:.1f}%", "", "", "", "", ""]
-        )
+        rows.append(["Percentage reduction in path length", pct_text(red), "", "", "", "", ""])
     return header, rows
 
 
@@ -228,7 +224,6 @@ class PlaybackPanel:
             title="v against time",
             scales={"x": {"time": False}},
             aspect=2.0,
-            visible=False,
         )
         self.w_plot = gui.add_uplot(
             data=(np.zeros(2), np.zeros(2), np.zeros(2)),
@@ -236,7 +231,6 @@ class PlaybackPanel:
             title="ω against time",
             scales={"x": {"time": False}},
             aspect=2.0,
-            visible=False,
         )
         self.runs_md = gui.add_markdown("")
         self._set_speed()
@@ -335,7 +329,7 @@ class PlaybackPanel:
     def _plots(self) -> None:
         eps = self.episodes
         if not eps:
-            self.v_plot.visible = self.w_plot.visible = False
+            self.v_plot.data = self.w_plot.data = (np.zeros(2), np.zeros(2), np.zeros(2))
             return
         dt = min(
             float(np.median(np.diff(ep.trajectory[:, 0]))) for ep in eps.values() if len(ep.trajectory) > 1
@@ -356,7 +350,6 @@ class PlaybackPanel:
             cols_w.append(w)
         self.v_plot.data = (t, *cols_v)
         self.w_plot.data = (t, *cols_w)
-        self.v_plot.visible = self.w_plot.visible = True
 
     # --------------------------------------------------------------------------------- drawing
     def _draw_static(self) -> None:
