@@ -313,3 +313,11 @@ def test_bench_bad_args(map_file):
     assert main(["bench", "table4", "--maps", str(map_file), "--seeds", "0"]) == 2
     assert main(["bench", "table4", "--maps", "nowhere.yaml"]) == 2
     assert main(["bench", "table4", "--maps", str(map_file), "--set", "gamma=-1"]) == 2
+
+
+def test_traditional_astar_global_path_also_works(map_file, capsys):
+    assert main(["simulate", str(map_file), "--global", "astar", "--local", "improved-dwa", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["global"] == "astar" and out["success"] is True
+    # A*'s raw 8-connected path has a waypoint per cell: many more sub-goals than the improved A*'s
+    assert len(out["global_path"]) > 5

@@ -260,14 +260,8 @@ class _Simulation:
         seed: int,
         record_steps: bool,
     ):
-        self.gm, self.gplanner, self.gname, self.planner, self.sim, self.seed = (
-            gm,
-            gplanner,
-            gname,
-            planner,
-            sim,
-            seed,
-        )
+        self.gm, self.gplanner, self.gname = gm, gplanner, gname
+        self.planner, self.sim, self.seed = planner, sim, seed
         self.robot, self.dwa = planner.robot, planner.config
         self.res = float(gm.resolution)
         self.world = World(gm, seed, sim.sensor_range, sim.field_subdivisions)
