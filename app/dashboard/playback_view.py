@@ -191,6 +191,9 @@ class PlaybackPanel:
         self._robots: dict[str, Robot] = {}
         self._stop = threading.Event()
         self.frame_times_ms: list[float] = []
+        self._plot_data: tuple[np.ndarray, list[np.ndarray], list[np.ndarray]] | None = None
+        self._plot_k = -1
+        self._last_plot = 0.0
         self.late_frames = 0
         gui = self.server.gui
         try:
@@ -319,7 +322,7 @@ class PlaybackPanel:
             self.status.content = (
                 "\n\n".join(f"**{m}**" for m in msgs)
                 if msgs
-                else f"Run #{self._seq}: {len(eps)} episode(s), {dur:.1f} s simulated. Press Play."
+                else f"Run #{self._seq}: {len(eps)} episode(s), {dur:.1f} s simulated; playing."
             )
             self._draw_static()
             self._plots()
@@ -348,8 +351,21 @@ class PlaybackPanel:
                 v[live], w[live] = tr[idx[live], 4], tr[idx[live], 5]
             cols_v.append(v)
             cols_w.append(w)
-        self.v_plot.data = (t, *cols_v)
-        self.w_plot.data = (t, *cols_w)
+        self._plot_data = (t, cols_v, cols_w)
+        self._plot_k = -1
+        self._update_plots(self.clock.t)
+
+    def _update_plots(self, t_now: float) -> None:
+        """Live plots: the samples up to the playback time (the whole run once it has played)."""
+        if self._plot_data is None:
+            return
+        t, cols_v, cols_w = self._plot_data
+        k = max(2, int(np.searchsorted(t, t_now, side="right")))
+        if k == self._plot_k:
+            return
+        self._plot_k = k
+        self.v_plot.data = (t[:k], *[c[:k] for c in cols_v])
+        self.w_plot.data = (t[:k], *[c[:k] for c in cols_w])
 
     # --------------------------------------------------------------------------------- drawing
     def _draw_static(self) -> None:
@@ -420,6 +436,10 @@ class PlaybackPanel:
                 )
             if abs(self.scrub.value - t) > 1e-6:
                 self.scrub.value = round(t, 1)
+            now = time.perf_counter()
+            if now - self._last_plot > 0.25 or not self.clock.playing:
+                self._last_plot = now
+                self._update_plots(t)
 
     def _loop(self) -> None:
         period = 1.0 / FPS

@@ -547,7 +547,7 @@ class Dashboard:
             scene.add_label(
                 "/map/axes/yname",
                 "y (cells) ↑",
-                position=(-2.5 * r, (gm.height / 2) * r, 0.0),
+                position=(-3.8 * r, (gm.height / 2 + 0.5) * r, 0.0),
                 anchor="center-center",
             )
         )
