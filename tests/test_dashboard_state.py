@@ -395,3 +395,19 @@ def test_pct_text_never_shows_negative_zero():
     assert pct_text(-0.00001) == "0.0%"
     assert pct_text(58.4158) == "58.4%"
     assert pct_text(-3.46) == "-3.5%"
+
+
+def test_two_users_strokes_do_not_mix():
+    st = AppState(small_map())
+    st.begin_stroke("a")
+    st.apply_tool(Tool.OBSTACLE, (1, 1), who="a")
+    st.apply_tool(Tool.UNKNOWN, (5, 5), who="b")  # a click of another user during a's stroke
+    st.apply_tool(Tool.OBSTACLE, (2, 1), who="a")
+    st.end_stroke("a")
+    assert st.gm.cells[1, 1] == st.gm.cells[1, 2] == Cell.OBSTACLE and st.gm.cells[5, 5] == Cell.UNKNOWN
+    # b's click did not join a's stroke, and a's later cell painted a's kind: a's stroke and b's click are two
+    # undo steps (snapshots, so the first undo returns to the state before b's click).
+    st.undo()
+    st.undo()
+    assert (st.gm.cells == Cell.FREE).all()
+    assert not st.can_undo

@@ -15,7 +15,6 @@ from __future__ import annotations
 import contextlib
 import sys
 import threading
-import time
 import traceback
 from collections.abc import Callable
 from pathlib import Path
@@ -64,6 +63,11 @@ def _num_text(v: Any) -> str:
     return str(v)
 
 
+def _who(client: Any) -> Any:
+    """The stroke owner of a client (strokes are per user)."""
+    return getattr(client, "client_id", None)
+
+
 def notify(client: viser.ClientHandle | None, out: Outcome, title: str = "") -> None:
     """Show an outcome's message to the client that acted (errors in red)."""
     if client is None or not out.message:
@@ -102,15 +106,10 @@ class Dashboard:
         self._grid_shape: tuple[int, int, float] | None = None
         self._labels: list[Any] = []
         self.outcome: PlanOutcome | None = None
-        self.outcome_version = -1
         self.drawn_version = -1  # the state version whose paths are on screen
-        self._edit_times: dict[int, float] = {}
-        self.redraw_latencies_ms: list[float] = []
         self._drawn_listeners: list[Callable[[int], None]] = []
         self._extra: list[str] = []
-        self._state_listeners: list[Callable[[str], None]] = []
         self._path_nodes: dict[str, list[Any]] = {}
-        self._edit_t0: float | None = None
         self._param_widgets: dict[tuple[str, str], Any] = {}
         try:
             from planners.base import planner_names
@@ -614,58 +613,49 @@ class Dashboard:
         return next(t for t, lab in TOOL_LABELS.items() if lab == label)
 
     def apply_click(self, client: viser.ClientHandle | None, cell: tuple[int, int] | None) -> Outcome:
-        out = self.state.apply_tool(self.current_tool(), cell, step_height=float(self.step_height.value))
+        out = self.state.apply_tool(
+            self.current_tool(), cell, step_height=float(self.step_height.value), who=_who(client)
+        )
         if not out.ok or (out.message and not out.changed):
             notify(client, out)
         return out
 
     def _on_grid_click(self, ev: Any) -> None:
         cell = self._cell_from_event(ev.ray_origin, ev.ray_direction, ev.instance_index)
-        self._mark_edit()
         self.apply_click(ev.client, cell)
 
     def _on_grid_drag(self, ev: Any) -> None:
         if ev.phase == "start":
-            self.state.begin_stroke()
+            self.state.begin_stroke(_who(ev.client))
             cell = self._cell_from_event(
                 self._camera_pos(ev.client),
                 np.subtract(ev.start_position, self._camera_pos(ev.client)),
                 ev.instance_index,
             )
-            self._mark_edit()
             self.apply_click(ev.client, cell)
         elif ev.phase == "update":
             cam = self._camera_pos(ev.client)
             cell = self._cell_from_event(cam, np.subtract(ev.end_position, cam), None)
             if cell is not None:
-                self._mark_edit()
                 out = self.state.apply_tool(
-                    self.current_tool(), cell, step_height=float(self.step_height.value)
+                    self.current_tool(), cell, step_height=float(self.step_height.value), who=_who(ev.client)
                 )
                 if not out.ok and "move it first" not in out.message:
                     notify(ev.client, out)
         else:
-            self.state.end_stroke()
+            self.state.end_stroke(_who(ev.client))
 
     @staticmethod
     def _camera_pos(client: viser.ClientHandle) -> np.ndarray:
         return np.asarray(client.camera.position, dtype=np.float64)
 
     # ------------------------------------------------------------------------------------- planning
-    def _mark_edit(self) -> None:
-        self._edit_t0 = time.perf_counter()
-
     def _on_state_change(self, reason: str) -> None:
-        t0 = self._edit_t0 or time.perf_counter()
-        self._edit_t0 = None
-        self._edit_times[self.state.version] = t0
         if reason == "map":
             self._redraw_map()
         if reason == "params":
             self._sync_param_widgets()
         self._request_plan()
-        for fn in list(self._state_listeners):
-            fn(reason)
 
     def planners_to_run(self) -> tuple[str, ...]:
         return tuple(n for n in (BASE, IMPROVED, *self._extra) if n in self.planner_names)
@@ -677,7 +667,6 @@ class Dashboard:
         with self.state.lock:
             version, gm = self.state.snapshot()
             overrides = {g: dict(v) for g, v in self.state.overrides.items()}
-        self._edit_times.setdefault(version, time.perf_counter())
         self.worker.submit(version, PlanRequest(gm, self.planners_to_run(), overrides))
 
     def _deliver(self, version: int, outcome: PlanOutcome) -> None:
@@ -685,14 +674,9 @@ class Dashboard:
             self.worker.dropped += 1
             return
         with self._view_lock:
-            self.outcome, self.outcome_version = outcome, version
+            self.outcome = outcome
             self._redraw_paths()
             self.drawn_version = version
-            t0 = self._edit_times.pop(version, None)
-            for k in [k for k in self._edit_times if k < version]:
-                del self._edit_times[k]
-            if t0 is not None:
-                self.redraw_latencies_ms.append((time.perf_counter() - t0) * 1e3)
         for fn in list(self._drawn_listeners):
             fn(version)
 

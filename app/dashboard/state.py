@@ -201,7 +201,7 @@ class AppState:
         self._undo: list[GridMap] = []
         self._redo: list[GridMap] = []
         self._listeners: list[Listener] = []
-        self._stroke: _Stroke | None = None
+        self._strokes: dict[Any, _Stroke] = {}  # per user (client id): several users may drag at once
         self._building: int | None = None  # index of the dynamic obstacle the waypoint tool extends
         self._pending_point: tuple[float, float] | None = None
         self.draft_pending: Path | None = None
@@ -256,19 +256,25 @@ class AppState:
         return bool(self._redo)
 
     # ------------------------------------------------------------------------------------- tools
-    def begin_stroke(self) -> None:
-        """Start a click-and-drag: every cell until `end_stroke` is one undo step, painting one kind."""
+    def begin_stroke(self, who: Any = None) -> None:
+        """Start a click-and-drag by user `who`: their cells until `end_stroke` are one undo step, painting one
+        kind."""
         with self.lock:
-            self._stroke = _Stroke()
+            self._strokes[who] = _Stroke()
 
-    def end_stroke(self) -> None:
+    def end_stroke(self, who: Any = None) -> None:
         with self.lock:
-            self._stroke = None
+            self._strokes.pop(who, None)
 
     def apply_tool(
-        self, tool: Tool | str, cell: tuple[int, int] | None, *, step_height: float | None = None
+        self,
+        tool: Tool | str,
+        cell: tuple[int, int] | None,
+        *,
+        step_height: float | None = None,
+        who: Any = None,
     ) -> Outcome:
-        """Apply `tool` to `cell` (x, y). Outside a stroke, one call is one undo step."""
+        """Apply `tool` to `cell` (x, y) for user `who`. Outside a stroke of theirs, one call is one undo step."""
         try:
             tool = Tool(tool)
         except ValueError:
@@ -283,7 +289,7 @@ class AppState:
             gm = self.gm
             if not gm.in_bounds(x, y):
                 return Outcome(False, f"click: ({x}, {y}) is outside the {gm.width}x{gm.height} map")
-            stroke = self._stroke
+            stroke = self._strokes.get(who)
             if tool in (Tool.START, Tool.GOAL):
                 if Cell(int(gm.cells[y, x])) != Cell.FREE:
                     kind = Cell(int(gm.cells[y, x])).name.lower()
