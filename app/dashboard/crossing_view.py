@@ -299,7 +299,10 @@ class CrossingPanel:
             now = time.perf_counter()
             if force_text or now - self._last_text > 0.1:
                 self._last_text = now
-                label, desc = phase_caption(res.phases, self.clock.t)
+                k = int(tl.phase[i])  # the simulator's own phase index of this sample
+                label, desc = (
+                    res.phases[k][:2] if 0 <= k < len(res.phases) else phase_caption(res.phases, self.clock.t)
+                )
                 self.caption.content = f"**({label})** {desc}"
                 self.state_md.content = (
                     f"t = {self.clock.t:.2f} s · phase ({label}) · front flipper "
