@@ -210,3 +210,31 @@ def test_phase_caption():
     assert phase_caption(ph, 0.5) == ("a", "stop")
     assert phase_caption(ph, 1.0) == ("b", "lower")
     assert phase_caption(ph, 9.0) == ("b", "lower")
+
+
+def test_a_zipped_ros_map_uploads_and_a_bad_zip_is_refused(tmp_path):
+    import io as pyio
+    import zipfile
+
+    src = base_map()
+    io.save_ros(src, tmp_path / "ros.yaml", "png")
+    buf = pyio.BytesIO()
+    with zipfile.ZipFile(buf, "w") as zf:
+        for f in tmp_path.iterdir():
+            zf.write(f, f.name)
+    st = AppState(empty_map(4, 4, start=(0, 0), goal=(3, 3)))
+    out = st.upload("ros.zip", buf.getvalue())
+    assert out.ok, out.message
+    assert (st.gm.cells == src.cells).all() and st.gm.resolution == src.resolution
+    before = st.gm.copy()
+    bad = pyio.BytesIO()
+    with zipfile.ZipFile(bad, "w") as zf:
+        zf.writestr("../evil.map", "type octile\nheight 1\nwidth 1\nmap\n.\n")
+    assert "unsafe path" in st.upload("evil.zip", bad.getvalue()).message
+    two = pyio.BytesIO()
+    with zipfile.ZipFile(two, "w") as zf:
+        zf.writestr("a.map", "x")
+        zf.writestr("b.map", "y")
+    assert "exactly one" in st.upload("two.zip", two.getvalue()).message
+    assert "not a zip" in st.upload("junk.zip", b"PK-not-really").message
+    assert st.gm == before

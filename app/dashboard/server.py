@@ -251,7 +251,7 @@ class Dashboard:
             up = gui.add_upload_button(
                 "Upload map",
                 icon=viser.Icon.UPLOAD,
-                hint=f"YAML, MovingAI .map or ROS map.yaml; up to {st.config.upload_limit_kb} KiB",
+                hint=f"Our YAML, a MovingAI .map, or a .zip of a ROS map.yaml with its image; up to {st.config.upload_limit_kb} KiB",
             )
 
             @up.on_upload
