@@ -52,6 +52,14 @@ def test_page_loads_with_all_panels(live, browser):
     path = live.shot(page, "planning")
     (live.repo / "docs" / "screenshots").mkdir(parents=True, exist_ok=True)
     shutil.copy(path, live.repo / "docs" / "screenshots" / "planning.png")
+    # "Compare also": ticking another registered planner adds its column.
+    assert "Dijkstra" not in table_text(page)
+    box = widget(page, "Dijkstra")
+    box.click()
+    live.wait_for(lambda: "Dijkstra" in table_text(page), timeout=30, what="the Dijkstra column")
+    assert "dijkstra" in live.dash.outcome.results
+    box.click()
+    live.wait_for(lambda: "Dijkstra" not in table_text(page), timeout=30, what="the column to go")
 
 
 def test_click_on_the_path_blocks_it_and_the_table_changes(live, browser):
