@@ -194,6 +194,7 @@ class PlaybackPanel:
         self._plot_data: tuple[np.ndarray, list[np.ndarray], list[np.ndarray]] | None = None
         self._plot_k = -1
         self._last_plot = 0.0
+        self._obstacles: dict[int, Any] = {}
         self.late_frames = 0
         gui = self.server.gui
         try:
@@ -371,6 +372,9 @@ class PlaybackPanel:
     def _draw_static(self) -> None:
         scene = self.server.scene
         r = self.dash.state.gm.resolution
+        for h in self._obstacles.values():  # a new run may have other obstacles
+            h.remove()
+        self._obstacles = {}
         for loc in LOCALS:
             ep = self.episodes.get(loc)
             name = f"/playback/{loc}"
@@ -424,16 +428,19 @@ class PlaybackPanel:
                 dtype=np.float32,
             ).reshape(-1, 3)
             for k, p in enumerate(pts):
-                rad = float(longest.obstacles[k]["radius"])
-                scene.add_cylinder(
-                    f"/playback/obstacles/{k}",
-                    radius=rad,
-                    height=0.3 * r,
-                    color=geo.COLOURS["dynamic"],
-                    position=tuple(p),
-                    cast_shadow=False,
-                    receive_shadow=False,
-                )
+                h = self._obstacles.get(k)
+                if h is None:
+                    h = self._obstacles[k] = scene.add_cylinder(
+                        f"/playback/obstacles/{k}",
+                        radius=float(longest.obstacles[k]["radius"]),
+                        height=0.3 * r,
+                        color=geo.COLOURS["dynamic"],
+                        position=tuple(p),
+                        cast_shadow=False,
+                        receive_shadow=False,
+                    )
+                else:
+                    h.position = tuple(p)
             if abs(self.scrub.value - t) > 1e-6:
                 self.scrub.value = round(t, 1)
             now = time.perf_counter()
