@@ -189,9 +189,10 @@ class CrossingPanel:
         client.camera.position = (o[0] + 1.2, o[1] - 4.5, 1.6)
         client.camera.look_at = (o[0] + 1.2, o[1], 0.3)
 
-    def origin(self) -> np.ndarray:
-        gm = self.dash.state.gm
-        return np.array([gm.width * gm.resolution + 3.0, 0.0, 0.0])
+    @staticmethod
+    def origin() -> np.ndarray:
+        """Where the crossing scene sits: 200 m in front of the map (-y), outside the map view's frame."""
+        return np.array([0.0, -200.0, 0.0])
 
     def _on_control(self, ev: Any) -> None:
         v = self.controls.value
