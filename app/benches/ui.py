@@ -2,8 +2,8 @@
 
 1. Edit to both paths redrawn: toggle a cell through `AppState.apply_tool` (what a click does) and wait until
    the dashboard has re-planned with traditional and improved A* and redrawn both paths and the table, on
-   map2 (target < 100 ms) and on a 256x256 MovingAI map (target < 500 ms). The time includes the
-   debounce, the grid recolouring, both searches and the scene updates.
+   map2 (target < 100 ms) and on a 256x256 MovingAI map (target < 500 ms). The time includes the draft
+   autosave, the debounce, the grid recolouring, both searches and the scene updates.
 2. Playback: both fused runs on map2 played at 1x for `--seconds` (60 by default) by the 30 fps playback
    thread; counts frames that started more than one period late and the median frame cost.
 """
@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import json
 import socket
+import tempfile
 import threading
 import time
 from pathlib import Path
@@ -43,7 +44,8 @@ def edit_latency(gm, edits: int, seed: int = 0) -> list[float]:
     from app.dashboard.state import Tool
     from planners.grid import Cell
 
-    server, dash = create_dashboard(gm, port=_free_port())
+    drafts = tempfile.TemporaryDirectory(prefix="trenchnav-bench-")  # autosave is part of an edit
+    server, dash = create_dashboard(gm, port=_free_port(), drafts_dir=Path(drafts.name))
     try:
         drawn = threading.Event()
         target = {"v": -1}
@@ -80,6 +82,7 @@ def edit_latency(gm, edits: int, seed: int = 0) -> list[float]:
     finally:
         dash.close()
         server.stop()
+        drafts.cleanup()
 
 
 def playback(gm, seconds: float) -> dict[str, float]:
