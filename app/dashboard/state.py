@@ -566,8 +566,11 @@ class AppState:
             try:
                 atomic_write(keep, p.read_bytes())
                 pp = self.draft_params_path
+                keep_params = self.drafts_dir / "draft-restore-params.yaml"
                 if pp is not None and pp.exists():
-                    atomic_write(self.drafts_dir / "draft-restore-params.yaml", pp.read_bytes())
+                    atomic_write(keep_params, pp.read_bytes())
+                else:  # never pair this draft with an older session's parameters
+                    keep_params.unlink(missing_ok=True)
             except OSError:
                 return
             self.draft_pending = keep
