@@ -240,7 +240,7 @@ def test_nothing_admissible_brakes_within_window():
     sr = planner.step(
         (5.0, 5.0, 0.0), (1.0, 0.1), Obstacles(static=lambda x, y: field(x, y)), (9.0, 5.0), (0.0, 0.0)
     )
-    assert sr.best == -1 and not sr.admissible.any()
+    assert sr.best == -1 and sr.mode == "brake" and not sr.admissible.any()
     assert sr.v == pytest.approx(0.99)
     assert sr.w == pytest.approx(0.1 * 0.99)
 

@@ -70,8 +70,8 @@ class BoundaryDistanceField:
         x = np.asarray(x, dtype=np.float64)
         y = np.asarray(y, dtype=np.float64)
         ny, nx = self.lattice.shape
-        u = np.clip((x - self.x0) * self.k, 0.0, nx - 1.000001)
-        v = np.clip((y - self.y0) * self.k, 0.0, ny - 1.000001)
+        u = np.minimum(np.maximum((x - self.x0) * self.k, 0.0), nx - 1.000001)
+        v = np.minimum(np.maximum((y - self.y0) * self.k, 0.0), ny - 1.000001)
         i = u.astype(np.intp)
         j = v.astype(np.intp)
         fu = u - i
