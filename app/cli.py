@@ -16,10 +16,7 @@ from planners.grid import MapError
 from planners.params import ParamError
 
 from . import commands
-
-
-class UserError(ValueError):
-    """A one-line error about the user's input."""
+from .errors import UserError
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -21,7 +21,7 @@ def require_matplotlib():
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:
-        from app.cli import UserError
+        from app.errors import UserError
 
         raise UserError("--plot needs matplotlib: pip install 'trenchnav[plot]'") from None
     return plt
@@ -39,15 +39,29 @@ def draw_map(ax, gm: GridMap) -> None:
     ax.imshow(
         rgb, origin="lower", extent=(-0.5, gm.width - 0.5, -0.5, gm.height - 0.5), interpolation="nearest"
     )
-    ax.set_xticks(np.arange(-0.5, gm.width, 1), minor=True)
-    ax.set_yticks(np.arange(-0.5, gm.height, 1), minor=True)
-    ax.grid(which="minor", color="0.8", linewidth=0.4)
-    ax.tick_params(which="minor", length=0)
+    if max(gm.width, gm.height) <= 100:  # cell lines only where they can be seen
+        ax.set_xticks(np.arange(-0.5, gm.width, 1), minor=True)
+        ax.set_yticks(np.arange(-0.5, gm.height, 1), minor=True)
+        ax.grid(which="minor", color="0.8", linewidth=0.4)
+        ax.tick_params(which="minor", length=0)
     ax.set_xlabel("x (cells)")
     ax.set_ylabel("y (cells)")
 
 
-def plot_plan(gm: GridMap, results: list[Any], path: str) -> None:
+def save_figure(fig, path: str) -> None:
+    """Save, turning a bad file name or directory into a one-line error."""
+    plt = require_matplotlib()
+    try:
+        fig.savefig(path, dpi=120)
+    except (OSError, ValueError) as e:
+        from app.errors import UserError
+
+        raise UserError(f"--plot: cannot write {path}: {e}") from None
+    finally:
+        plt.close(fig)
+
+
+def plot_plan(gm: GridMap, results: list[Any], path: str, start=None, goal=None) -> None:
     """The map with each result's raw path (thin, dotted) and final path (solid), start red, goal green."""
     plt = require_matplotlib()
     fig, ax = plt.subplots(figsize=(6, 6 * gm.height / max(gm.width, 1) + 0.5))
@@ -61,10 +75,9 @@ def plot_plan(gm: GridMap, results: list[Any], path: str) -> None:
             ax.plot(
                 p[:, 0], p[:, 1], "-", color=c, linewidth=2, label=f"{r.planner} ({r.metrics['length']:.2f})"
             )
-    ax.plot(*gm.start, "o", color="red", markersize=8)
-    ax.plot(*gm.goal, "o", color="green", markersize=8)
+    ax.plot(*(start or gm.start), "o", color="red", markersize=8)
+    ax.plot(*(goal or gm.goal), "o", color="green", markersize=8)
     ax.legend(loc="upper left", fontsize=8)
     ax.set_title(gm.name)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path)

@@ -30,7 +30,7 @@ import numpy as np
 from .astar import finish
 from .base import PlanResult, register
 from .grid import GridMap
-from .params import param
+from .params import ParamError, param
 from .planning_grid import planning_grid
 from .search_kernel import ensure_compiled, run_search
 from .smoothing import smooth
@@ -73,12 +73,12 @@ class ImprovedConfig:
         help="P below this: 7×7 neighbourhood",
     )
     p_floor: float = param(
-        0.50,
+        0.10,
         lo=1e-6,
         hi=1.0,
         step=0.01,
-        source="our choice: caps the Eq. 3 weight at 1 − ln 0.5 ≈ 1.69; lower floors (greedier) "
-        "cost path quality in the sweep (docs/global_planning.md)",
+        source="our choice: keeps the Eq. 3 weight finite (at most 1 − ln 0.1 ≈ 3.3) while P above 0.1, "
+        "common in trenches and dense rooms, still moves it (sweep in docs/global_planning.md)",
         help="floor of P in Eq. 3",
     )
     repulsion_gain: float = param(
@@ -100,12 +100,13 @@ class ImprovedConfig:
         help="influence radius d₀ of the repulsive field",
     )
     clearance: float = param(
-        0.0,
+        0.05,
         lo=0.0,
         hi=5.0,
         step=0.05,
         unit="grid units",
-        source="our choice: 0 = off (the any-angle optimum); set it for a safety margin",
+        source="our choice: > 0 so the final path never grazes a vertex (issue 2), small so it stays within "
+        "0.4% of the any-angle optimum on average; 0 = touch corners like the optimum",
         help="smoothed segments keep this distance from obstacle boundaries",
     )
     optimal_prune: bool = param(
@@ -114,14 +115,14 @@ class ImprovedConfig:
         help="choose the shortest chain of visible key points",
     )
     corridor: int = param(
-        5,
+        8,
         lo=0,
         hi=20,
         unit="cells",
-        source="beyond the paper: measured sweep, 5 cells brings the worst case within 2% "
+        source="beyond the paper: measured sweep, 8 cells brings the worst case within 1% "
         "(docs/global_planning.md)",
-        help="exact shortest path through obstacle corners within this many cells of "
-        "the smoothed path (0 = off; only with clearance 0)",
+        help="shortest path through the (clearance-grown) obstacle corners within this many cells of "
+        "the smoothed path (0 = off)",
     )
     refine_passes: int = param(
         2,
@@ -161,6 +162,12 @@ def repulsive_field(blocked: np.ndarray, gain: float, radius: float) -> np.ndarr
 class ImprovedAStar:
     def __init__(self, config: ImprovedConfig | None = None):
         self.config = config or ImprovedConfig()
+        if self.config.open_threshold > self.config.sparse_threshold:
+            raise ParamError(
+                "open_threshold",
+                f"must be <= sparse_threshold ({self.config.sparse_threshold}): the 7×7 neighbourhood is for "
+                "sparser regions than the 5×5 one",
+            )
 
     def plan(self, gm: GridMap, start=None, goal=None) -> PlanResult:
         c = self.config

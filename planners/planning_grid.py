@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .base import Crossing
-from .grid import GridMap, MapError
+from .grid import Cell, GridMap, MapError
 
 
 @dataclass
@@ -66,8 +66,9 @@ def planning_grid(
             raise MapError(
                 f"({x}, {y}) is outside the {gm.width}x{gm.height} map", source=gm.name, field=field
             )
-        if blocked[y, x]:
-            raise MapError(f"({x}, {y}) is on an obstacle", source=gm.name, field=field)
+        if blocked[y, x] or gm.cells[y, x] == Cell.UNKNOWN:
+            what = "an unknown static obstacle" if gm.cells[y, x] == Cell.UNKNOWN else "an obstacle"
+            raise MapError(f"({x}, {y}) is on {what}", source=gm.name, field=field)
     return PlanningGrid(blocked=blocked, level=level, enter=enter, passable_steps=passable, start=s, goal=g)
 
 

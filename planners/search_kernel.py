@@ -511,4 +511,9 @@ def ensure_compiled() -> None:
     los_exact(b, 0.0, 0.0, 3.0, 3.0)
     los_clear(b, 0.0, 0.0, 3.0, 3.0, 0.0)
     path_clearance(b, np.array([[0.0, 0.0], [3.0, 3.0]]))
+    from .smoothing import smooth
+
+    cells = np.array([[0, 0], [0, 1], [0, 2], [1, 3], [2, 3], [3, 3]])
+    for clearance in (0.0, 0.05):
+        smooth(cells, b, clearance=clearance, refine_passes=1, corridor=2)
     _COMPILED = True

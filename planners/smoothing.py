@@ -26,6 +26,7 @@ import math
 
 import numpy as np
 from numba import njit
+from scipy.ndimage import maximum_filter
 
 from .geometry import los_clear, los_exact
 
@@ -188,7 +189,7 @@ def refine(pts: np.ndarray, visible: Visibility, passes: int = 2, step: float = 
 
 
 @njit(cache=True)
-def _corridor_astar(blocked, pts):
+def _corridor_astar(blocked, pts, clearance, graze):
     """A* over the visibility graph of `pts` (row 0 = start, row 1 = goal), edges tested lazily with the
     exact line-of-sight rule. Returns the vertex indices of the shortest path, or an empty array."""
     n = pts.shape[0]
@@ -217,7 +218,7 @@ def _corridor_astar(blocked, pts):
             if done[j]:
                 continue
             nd = g[best] + math.hypot(pts[j, 0] - bx, pts[j, 1] - by)
-            if nd < g[j] and los_exact(blocked, bx, by, pts[j, 0], pts[j, 1]):
+            if nd < g[j] and _visible(blocked, bx, by, pts[j, 0], pts[j, 1], clearance, graze):
                 g[j] = nd
                 parent[j] = best
     k = 0
@@ -237,39 +238,60 @@ def _corridor_astar(blocked, pts):
 CORRIDOR_MAX_CORNERS = 600
 
 
-def corridor_shortest(path: np.ndarray, blocked: np.ndarray, radius: int) -> np.ndarray:
-    """Stage 5: the shortest path through the convex corners within `radius` cells of `path`."""
-    from scipy.ndimage import binary_dilation
+def corridor_shortest(
+    path: np.ndarray, blocked: np.ndarray, radius: int, clearance: float = 0.0, graze: bool = True
+) -> np.ndarray:
+    """Stage 5: the shortest path through the convex obstacle corners within `radius` cells of `path`.
 
-    H, W = blocked.shape
+    With a clearance c > 0 each corner is replaced by the corner of its obstacle square grown by c (offset by
+    (±c, ±c) away from the obstacle), and segments must keep c.
+    Works on the path's bounding box (plus the radius), so its cost does not grow with the map."""
     p = np.asarray(path, dtype=np.float64)
     if len(p) < 2 or radius <= 0:
         return p
-    mask = np.zeros((H, W), bool)
-    for (x0, y0), (x1, y1) in zip(p[:-1], p[1:]):
-        n = int(max(abs(x1 - x0), abs(y1 - y0)) * 2) + 2
+    H, W = blocked.shape
+    m = radius + 2
+    x0 = max(0, int(np.floor(p[:, 0].min())) - m)
+    y0 = max(0, int(np.floor(p[:, 1].min())) - m)
+    x1 = min(W, int(np.ceil(p[:, 0].max())) + m + 1)
+    y1 = min(H, int(np.ceil(p[:, 1].max())) + m + 1)
+    sub = np.ascontiguousarray(blocked[y0:y1, x0:x1], dtype=np.bool_)
+    h, w = sub.shape
+    q = p - np.array([x0, y0], dtype=np.float64)
+    mask = np.zeros((h, w), bool)
+    for (ax, ay), (bx, by) in zip(q[:-1], q[1:]):
+        n = int(max(abs(bx - ax), abs(by - ay)) * 2) + 2
         t = np.linspace(0.0, 1.0, n)
-        xs = np.clip(np.rint(x0 + t * (x1 - x0)).astype(int), 0, W - 1)
-        ys = np.clip(np.rint(y0 + t * (y1 - y0)).astype(int), 0, H - 1)
+        xs = np.clip(np.rint(ax + t * (bx - ax)).astype(int), 0, w - 1)
+        ys = np.clip(np.rint(ay + t * (by - ay)).astype(int), 0, h - 1)
         mask[ys, xs] = True
-    mask = binary_dilation(mask, structure=np.ones((2 * radius + 1, 2 * radius + 1), bool))
-    pad = np.pad(blocked, 1, constant_values=False).astype(np.int8)
-    # count[j, i] = obstacle cells around the corner (i - 0.5, j - 0.5), for i in 0..W, j in 0..H
-    count = pad[:-1, :-1] + pad[1:, :-1] + pad[:-1, 1:] + pad[1:, 1:]
+    mask = maximum_filter(mask, size=2 * radius + 1)  # separable: O(cells), not O(cells x radius²)
+    pad = np.pad(sub, 1, constant_values=False).astype(np.int8)
+    # around the corner (i - 0.5, j - 0.5), for i in 0..w, j in 0..h: cells (i-1, j-1), (i, j-1), (i-1, j), (i, j)
+    sw, se, nw, ne = pad[:-1, :-1], pad[:-1, 1:], pad[1:, :-1], pad[1:, 1:]
+    count = sw + se + nw + ne
     cy, cx = np.nonzero(count == 1)
     inside = (
-        mask[np.clip(cy, 0, H - 1), np.clip(cx, 0, W - 1)]
-        | mask[np.clip(cy - 1, 0, H - 1), np.clip(cx - 1, 0, W - 1)]
+        mask[np.clip(cy, 0, h - 1), np.clip(cx, 0, w - 1)]
+        | mask[np.clip(cy - 1, 0, h - 1), np.clip(cx - 1, 0, w - 1)]
     )
-    corners = np.stack([cx[inside] - 0.5, cy[inside] - 0.5], axis=1)
-    if len(corners) > CORRIDOR_MAX_CORNERS:
+    cy, cx = cy[inside], cx[inside]
+    if len(cx) > CORRIDOR_MAX_CORNERS:
         return p
-    pts = np.vstack([p[:1], p[-1:], corners])
-    idx = _corridor_astar(np.ascontiguousarray(blocked, dtype=np.bool_), pts)
+    corners = np.stack([cx - 0.5, cy - 0.5], axis=1)
+    if clearance > 0.0:
+        # direction away from the one obstacle cell around the corner
+        ox = np.where(sw[cy, cx] | nw[cy, cx], 1.0, -1.0)
+        oy = np.where(sw[cy, cx] | se[cy, cx], 1.0, -1.0)
+        # the corner of the obstacle square grown by c (L∞): segments that leave it into the free quadrant
+        # keep at least c from the square
+        corners = corners + clearance * (1.0 + 1e-9) * np.stack([ox, oy], axis=1)
+    pts = np.vstack([q[:1], q[-1:], corners])
+    idx = _corridor_astar(sub, pts, float(clearance), graze)
     if len(idx) == 0:
         return p
-    q = pts[idx]
-    return q if _length(q) < _length(p) - 1e-9 else p
+    r = pts[idx] + np.array([x0, y0], dtype=np.float64)
+    return r if _length(r) < _length(p) - 1e-9 else p
 
 
 def _length(p: np.ndarray) -> float:
@@ -290,12 +312,13 @@ def smooth(
     then optional vertex refinement. Returns float waypoints."""
     vis = Visibility(blocked, clearance=clearance, graze=graze)
     keys = key_points(cells)
-    pts = greedy_prune(keys, vis)
     if use_optimal_prune and len(keys) <= OPTIMAL_PRUNE_MAX_POINTS:
-        # the greedy chain is one chain over the key points; the optimal one is never longer
+        # the greedy chain of Fig. 4 is one chain over the key points; the optimal one is never longer
         pts = optimal_prune(keys, vis)
+    else:
+        pts = greedy_prune(keys, vis)
     if refine_passes > 0:
         pts = refine(pts, vis, passes=refine_passes)
-    if corridor > 0 and clearance == 0.0 and graze:
-        pts = corridor_shortest(pts, vis.blocked, corridor)
+    if corridor > 0:
+        pts = corridor_shortest(pts, vis.blocked, corridor, clearance=clearance, graze=graze)
     return pts

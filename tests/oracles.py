@@ -107,7 +107,7 @@ def _seg_ok(blocked: np.ndarray, a, b) -> bool:
                     return False
     # lattice corners on the segment
     dx, dy = b[0] - a[0], b[1] - a[1]
-    cands = []
+    cands = [0.0, 1.0]  # the endpoints too: a path may not stand on a pinch point either
     if abs(dx) > tol:
         for k in range(x_lo - 1, x_hi + 1):
             t = (k + 0.5 - a[0]) / dx
@@ -171,3 +171,53 @@ def any_angle_optimum(blocked: np.ndarray, start, goal) -> float:
 
 def segment_enters_obstacle(blocked: np.ndarray, a, b) -> bool:
     return not _seg_ok(blocked, a, b)
+
+
+def weighted_astar_oracle(blocked: np.ndarray, start, goal, extra: np.ndarray, p_floor: float):
+    """Textbook A* with the paper's Eq. 3 weight, written independently: F = G + (1 − ln max(P, p_floor))·H,
+    H Euclidean, P = obstacles / area of the node–goal rectangle (Eq. 2, counted directly), 8-connected
+    without corner cutting, `extra[y, x]` paid on entering a cell, closed nodes never reopened.
+    Returns (cost, expanded, path). Use continuous random `extra` so that no two F values tie."""
+    H, W = blocked.shape
+    gx, gy = goal
+
+    def weight(x, y):
+        x0, x1 = min(x, gx), max(x, gx)
+        y0, y1 = min(y, gy), max(y, gy)
+        n = int(blocked[y0 : y1 + 1, x0 : x1 + 1].sum())
+        p = n / ((abs(x - gx) + 1) * (abs(y - gy) + 1))
+        return 1.0 - math.log(max(p, p_floor))
+
+    g = {tuple(start): 0.0}
+    parent = {tuple(start): None}
+    pq = [(weight(*start) * math.dist(start, goal), tuple(start))]
+    closed = set()
+    expanded = 0
+    while pq:
+        _, (x, y) = heapq.heappop(pq)
+        if (x, y) in closed:
+            continue
+        closed.add((x, y))
+        expanded += 1
+        if (x, y) == tuple(goal):
+            path = []
+            c = (x, y)
+            while c is not None:
+                path.append(c)
+                c = parent[c]
+            return g[(x, y)], expanded, path[::-1]
+        for dx in (-1, 0, 1):
+            for dy in (-1, 0, 1):
+                if dx == 0 and dy == 0:
+                    continue
+                nx, ny = x + dx, y + dy
+                if not (0 <= nx < W and 0 <= ny < H) or blocked[ny, nx] or (nx, ny) in closed:
+                    continue
+                if dx and dy and (blocked[y, nx] or blocked[ny, x]):
+                    continue
+                ng = g[(x, y)] + math.hypot(dx, dy) + extra[ny, nx]
+                if ng < g.get((nx, ny), math.inf):
+                    g[(nx, ny)] = ng
+                    parent[(nx, ny)] = (x, y)
+                    heapq.heappush(pq, (ng + weight(nx, ny) * math.dist((nx, ny), goal), (nx, ny)))
+    return math.inf, expanded, []

@@ -32,13 +32,34 @@ def test_plan_json_on_map1_has_the_documented_keys_and_consistent_metrics():
     p = out["path"]
     length = sum(math.dist(a, b) for a, b in zip(p[:-1], p[1:]))
     assert out["metrics"]["length"] == pytest.approx(length)
-    assert set(out["metrics"]) >= {"expanded", "generated", "length", "length_m", "turns", "turn_deg",
-                                   "min_clearance", "time_ms"}
+    assert set(out["metrics"]) >= {
+        "expanded",
+        "generated",
+        "length",
+        "length_m",
+        "turns",
+        "turn_deg",
+        "min_clearance",
+        "time_ms",
+    }
 
 
 def test_plan_overrides_start_goal_and_settings():
-    out = json.loads(run("plan", "maps/map1.yaml", "--planner", "astar", "--start", "0,0", "--goal", "3,0",
-                         "--set", "heuristic=octile", "--json").stdout)
+    out = json.loads(
+        run(
+            "plan",
+            "maps/map1.yaml",
+            "--planner",
+            "astar",
+            "--start",
+            "0,0",
+            "--goal",
+            "3,0",
+            "--set",
+            "heuristic=octile",
+            "--json",
+        ).stdout
+    )
     assert out["raw_path"] == [[0, 0], [1, 0], [2, 0], [3, 0]]
     assert out["metrics"]["length"] == 3
 
@@ -50,8 +71,9 @@ def test_plan_readable_table():
 
 def test_plan_movingai_map_by_content():
     d = movingai_dir()
-    out = json.loads(run("plan", str(d / "den312d.map"), "--planner", "astar", "--set", "corner=nocut",
-                         "--json").stdout)
+    out = json.loads(
+        run("plan", str(d / "den312d.map"), "--planner", "astar", "--set", "corner=nocut", "--json").stdout
+    )
     assert out["found"]
 
 
@@ -93,4 +115,10 @@ def test_bench_table2_json_small():
     row = out["maps"][0]
     assert row["map"] == "map1" and row["paper"]["expanded"]["astar"] == 202
     assert row["improved"]["expanded"] < row["astar"]["expanded"]
-    assert set(out["ablation"]) == {"all on", "adaptive off", "weighting off", "repulsion off", "smoothing off"}
+    assert set(out["ablation"]) == {
+        "all on",
+        "adaptive off",
+        "weighting off",
+        "repulsion off",
+        "smoothing off",
+    }

@@ -307,3 +307,107 @@ def test_clearance_option_is_respected():
         shortcuts += 1
         assert path_clearance(blocked, np.array([a, b])) >= 0.3 - 1e-9
     assert shortcuts >= 1
+
+
+# ----------------------------------------------------------------------------------- each mechanism matters
+@HYP
+@given(maps(max_side=16), st.sampled_from([0.01, 0.1, 0.3]))
+def test_eq3_weighted_search_matches_an_independent_oracle(gm, p_floor):
+    from planners.search_kernel import run_search
+
+    from .oracles import weighted_astar_oracle
+
+    blocked = gm.known_obstacles()
+    rng = np.random.default_rng(gm.width * 100 + gm.height)
+    extra = rng.random(blocked.shape) * 0.01  # continuous: no ties between F values
+    found, cells, cost, expanded, _, closed = run_search(
+        blocked,
+        gm.start,
+        gm.goal,
+        heuristic="euclidean",
+        corner_nocut=True,
+        extra=extra,
+        use_p_weight=True,
+        p_floor=p_floor,
+    )
+    o_cost, o_expanded, o_path = weighted_astar_oracle(blocked, gm.start, gm.goal, extra, p_floor)
+    assert found == (o_path != [])
+    if found:
+        assert cost == pytest.approx(o_cost, abs=1e-9)
+        assert [tuple(c) for c in cells.tolist()] == o_path
+        assert expanded == o_expanded == int(closed.sum())
+
+
+def test_expanded_counts_distinct_nodes_equal_to_the_heatmap():
+    for seed in range(5):
+        gm = random_map(40, 40, 0.3, seed=seed)
+        for name in planner_names():
+            r = make_planner(name).plan(gm)
+            assert r.metrics["expanded"] == int(r.expanded_mask.sum())
+            assert r.metrics["generated"] >= r.metrics["expanded"]
+
+
+def test_adaptive_neighbourhood_takes_long_moves_only_where_sparse():
+    gm = GridMap(cells=np.zeros((30, 30), np.uint8), start=(0, 0), goal=(29, 17))
+    gm.cells[25:, :5] = Cell.OBSTACLE  # a block far from the route keeps P small but non-zero
+    base = {"smoothing": "false", "repulsion": "false", "weighting": "false"}
+    on = make_planner("improved", base).plan(gm)
+    off = make_planner("improved", {**base, "adaptive": "false"}).plan(gm)
+    steps_on = np.abs(np.diff(on.raw_path, axis=0)).max(axis=1)
+    steps_off = np.abs(np.diff(off.raw_path, axis=0)).max(axis=1)
+    assert steps_off.max() == 1 and steps_on.max() >= 2
+    assert on.metrics["expanded"] < off.metrics["expanded"]
+    # dense everywhere (P >= sparse_threshold): the neighbourhood stays 3x3
+    dense = make_planner("improved", {**base, "sparse_threshold": "0", "open_threshold": "0"}).plan(gm)
+    assert np.abs(np.diff(dense.raw_path, axis=0)).max() == 1
+
+
+def test_repulsion_keeps_the_raw_path_off_a_wall():
+    # a wall along y = 0; start and goal next to it. Without repulsion the raw path runs along the wall (its
+    # cells 0.5 from it); with it the path steps out to y = 2 (1.5 from the wall = the influence radius).
+    cells = np.zeros((6, 14), np.uint8)
+    cells[0, :] = Cell.OBSTACLE
+    gm = GridMap(cells=cells, start=(0, 1), goal=(13, 1))
+    base = {"smoothing": "false", "adaptive": "false", "weighting": "false"}
+    without = make_planner("improved", {**base, "repulsion": "false"}).plan(gm)
+    with_rep = make_planner("improved", base).plan(gm)
+    assert set(without.raw_path[:, 1].tolist()) == {1}
+    assert (with_rep.raw_path[:, 1] == 2).sum() >= 8
+
+
+def test_a_small_heading_change_is_a_turn():
+    a = 0.01  # rad, far above the 1e-9 threshold
+    p = np.array([[0, 0], [1, 0], [1 + math.cos(a), math.sin(a)]])
+    ang = turn_angles(p)
+    assert ang.tolist() == [pytest.approx(a)]
+    assert path_metrics(p, np.zeros((3, 3), bool), 1.0)["turns"] == 1
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(0, 10_000), st.lists(st.integers(-1, 21), min_size=4, max_size=4))
+def test_los_exact_on_quarter_lattice_segments_matches_the_exact_oracle(seed, q):
+    # endpoints on the 1/4 lattice inside the map: runs along edges, through corners and pinch points are common
+    rng = np.random.default_rng(seed)
+    b = rng.random((6, 6)) < 0.3
+    x0, y0, x1, y1 = (v / 4.0 for v in q)
+    assert bool(los_exact(b, x0, y0, x1, y1)) == _seg_ok(b, (x0, y0), (x1, y1))
+
+
+@HYP
+@given(maps())
+def test_corridor_stage_never_lengthens_and_keeps_the_clearance(gm):
+    r = make_planner("astar", {"corner": "nocut"}).plan(gm)
+    if not r.found:
+        return
+    blocked = gm.known_obstacles()
+    for c in (0.0, 0.05):
+        base = smooth(r.raw_path, blocked, clearance=c, corridor=0)
+        sm = smooth(r.raw_path, blocked, clearance=c, corridor=8)
+        assert path_length(sm) <= path_length(base) + 1e-9
+        assert tuple(sm[0]) == gm.start and tuple(sm[-1]) == gm.goal
+        for a, b in zip(sm[:-1], sm[1:]):
+            assert _seg_ok(blocked, a, b)
+            if c > 0 and not (
+                tuple(a) in map(tuple, base.tolist()) and tuple(b) in map(tuple, base.tolist())
+            ):
+                assert path_clearance(blocked, np.array([a, b])) >= c - 1e-9

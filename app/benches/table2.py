@@ -3,7 +3,7 @@
 For each map: nodes expanded, path length, turns and total turn degrees of traditional A* (the paper's
 baseline: Euclidean heuristic, diagonal steps allowed past vertices) and of the improved A* (all four
 mechanisms), with the percentage reductions; the paper's own figures beside ours for map1. Then the mean over
-100 seeded random maps (25 seeds at each of 4 densities), and an ablation with each mechanism off on its own.
+100 seeded random maps (25 connected maps at each of 4 densities), and an ablation with each mechanism off on its own.
 Metric definitions: `planners.metrics`.
 """
 
@@ -33,7 +33,7 @@ ROWS = (
 BASELINE = ("astar", {})
 IMPROVED = ("improved", {})
 ABLATIONS = ("adaptive", "weighting", "repulsion", "smoothing")
-DENSITIES = (0.10, 0.15, 0.20, 0.30)  # above ~0.35 most random maps are disconnected
+DENSITIES = (0.10, 0.20, 0.30, 0.35)
 RANDOM_SIZE = 30
 SEEDS = 25
 
@@ -56,10 +56,19 @@ def _metrics(name: str, sets: dict, gm) -> dict | None:
 
 
 def random_suite(seeds: int):
+    """`seeds` connected random maps per density: seeds 0, 1, 2, ... with maps whose start and goal are not
+    connected (no planner can find a path) skipped, so the means are over exactly 4 x `seeds` maps."""
+    from planners.base import make_planner as _mk
+
+    probe = _mk("dijkstra")
     for d in DENSITIES:
-        for s in range(seeds):
+        found, s = 0, 0
+        while found < seeds:
             gm = random_map(RANDOM_SIZE, RANDOM_SIZE, d, seed=s)
-            yield d, gm
+            s += 1
+            if probe.plan(gm).found:
+                found += 1
+                yield d, gm
 
 
 def run(args: argparse.Namespace) -> int:

@@ -114,7 +114,7 @@ def require_pyplot():
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:
-        from app.cli import UserError
+        from app.errors import UserError
 
         raise UserError("--plot needs matplotlib: pip install 'trenchnav[plot]'") from None
     return plt
@@ -152,6 +152,8 @@ def write_plot(plans: list[tuple[CrossingPlan, str]], path: str) -> None:
         fig.savefig(path, dpi=110)
     except OSError as e:
         raise ParamError("--plot", f"cannot write {path}: {e.strerror}") from None
+    except ValueError as e:  # e.g. an unsupported file extension
+        raise ParamError("--plot", f"cannot write {path}: {e}") from None
     finally:
         plt.close(fig)
 

@@ -63,16 +63,22 @@ def run(args: argparse.Namespace) -> int:
     result = planner.plan(gm, start, goal)
     s = start or gm.start
     g = goal or gm.goal
-    if args.plot:
-        from app.plotting import plot_plan
-
-        plot_plan(gm, [result], args.plot)
     if args.json:
         out = {"planner": args.planner, "map": args.map, "start": list(s), "goal": list(g)}
         out.update({k: v for k, v in result.to_json().items() if k != "planner"})
         json.dump(out, sys.stdout)
         sys.stdout.write("\n")
-        return 0
+        sys.stdout.flush()
+    else:
+        _print_table(args, gm, result, s, g)
+    if args.plot:
+        from app.plotting import plot_plan
+
+        plot_plan(gm, [result], args.plot, start=s, goal=g)
+    return 0
+
+
+def _print_table(args, gm, result, s, g) -> None:
     print(f"planner {args.planner} on {args.map} ({gm.width}x{gm.height}, {gm.resolution:g} m/cell)")
     print(f"start {tuple(s)}  goal {tuple(g)}  found: {'yes' if result.found else 'no'}")
     for k in ("expanded", "generated", "length", "length_m", "turns", "turn_deg", "min_clearance", "time_ms"):
@@ -82,4 +88,3 @@ def run(args: argparse.Namespace) -> int:
         print(f"  path           {pts}")
     for c in result.crossings:
         print(f"  crossing       cell {c.cell} height {c.height:.3f} m -> {c.strategy}")
-    return 0

@@ -42,7 +42,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def check_port_free(host: str, port: int) -> None:
     """Raise UserError when host:port cannot be bound (viser would silently move to the next port)."""
-    from app.cli import UserError
+    from app.errors import UserError
 
     if not (0 <= port <= 65535):
         raise UserError(f"--port: must be 0..65535, got {port}")
@@ -107,7 +107,7 @@ def run(args: argparse.Namespace) -> int:
     )
     if args.port and server.get_port() != args.port:  # lost a race for the port
         server.stop()
-        from app.cli import UserError
+        from app.errors import UserError
 
         raise UserError(
             f"--port: port {args.port} on {args.host} is already in use; pick another with --port"
