@@ -91,6 +91,9 @@ def test_no_path_enters_an_obstacle_and_nocut_never_grazes(gm):
             # never grazes a vertex: every raw move keeps a positive distance from all obstacle squares
             for a, b in zip(raw[:-1], raw[1:]):
                 assert los_clear(blocked, *map(float, a), *map(float, b), 0.0), (name, a, b)
+        if name == "improved" and blocked.any():
+            # ... and neither does the final (smoothed) path: it keeps the default clearance
+            assert path_clearance(blocked, r.path) >= 0.05 - 1e-9
 
 
 @HYP
