@@ -195,6 +195,8 @@ def test_no_chosen_trajectory_violates_safe_distance_against_what_was_seen(world
                 assert sr.dyn_check[sr.best] == sr.dyn_check[ok].max()
     # and so the robot, which only ever follows chosen (or braking) arcs, never came closer to a wall
     assert ep.min_clearance_static >= safe - FIELD_TOL
+    # the episode is strict JSON (no NaN or infinity; the recorded steps stay out of it)
+    json.dumps(ep.to_json(), allow_nan=False)
 
 
 # ------------------------------------------------------------------------------------------- errors

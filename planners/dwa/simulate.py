@@ -117,7 +117,7 @@ class Episode:
                 for g in self.global_paths
             ],
             "events": self.events,
-            "config": self.config,
+            "config": {k: v for k, v in self.config.items() if not k.startswith("_")},
         }
         if trajectory:
             out["trajectory"] = [[round(float(v), 6) for v in row] for row in self.trajectory]
