@@ -39,7 +39,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         choices=local_planner_names(),
         help="local planner (default: improved-dwa)",
     )
-    p.add_argument("--seed", type=int, default=0, help="seed of the moving obstacles' phases (default 0)")
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        help="seed of the moving obstacles' phases where the map gives none (default 0)",
+    )
     p.add_argument(
         "--set",
         dest="sets",
