@@ -60,7 +60,7 @@ def random_suite(seeds: int):
     connected (no planner can find a path) skipped, so the means are over exactly 4 x `seeds` maps."""
     from planners.base import make_planner as _mk
 
-    probe = _mk("dijkstra")
+    probe = _mk("dijkstra", {"corner": "nocut"})  # the stricter rule: then both planners can find a path
     for d in DENSITIES:
         found, s = 0, 0
         while found < seeds:
