@@ -2,12 +2,21 @@
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 
 import numpy as np
 
 from planners.grid import Cell
+
+
+def _publish(live, path, name: str) -> None:
+    """Screenshots always go to artifacts/browser/; with TRENCHNAV_UPDATE_SCREENSHOTS=1 they also replace
+    the README's copies in docs/screenshots/ (so an ordinary test run leaves the tree unchanged)."""
+    if os.environ.get("TRENCHNAV_UPDATE_SCREENSHOTS") == "1":
+        (live.repo / "docs" / "screenshots").mkdir(parents=True, exist_ok=True)
+        shutil.copy(path, live.repo / "docs" / "screenshots" / name)
 
 
 def widget(page, label: str):
@@ -50,8 +59,7 @@ def test_page_loads_with_all_panels(live, browser):
     ):
         assert row in t
     path = live.shot(page, "planning")
-    (live.repo / "docs" / "screenshots").mkdir(parents=True, exist_ok=True)
-    shutil.copy(path, live.repo / "docs" / "screenshots" / "planning.png")
+    _publish(live, path, "planning.png")
     # "Compare also": ticking another registered planner adds its column.
     assert "Dijkstra" not in table_text(page)
     box = widget(page, "Dijkstra")
@@ -182,7 +190,7 @@ def test_crossing_animation_plays_and_the_joint_state_advances(live, browser):
     assert np.ptp(tl.front) > 0.1
     assert page.get_by_text("Pitch against time (Fig. 11)").first.is_visible()
     path = live.shot(page, "crossing")
-    shutil.copy(path, live.repo / "docs" / "screenshots" / "crossing.png")
+    _publish(live, path, "crossing.png")
 
 
 def test_playback_runs_both_fused_simulations(live, browser):
