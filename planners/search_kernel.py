@@ -1,9 +1,16 @@
 """The grid best-first search kernel shared by Dijkstra, traditional A* and the improved A*.
 
 This is the hot loop, compiled with numba (pure Python reaches ~0.2 M expansions/s; this reaches millions).
-It is one readable function: a binary heap of (f, -g, sequence) keys over flat cell indices, a closed set,
-and a parent array. The planner modules (`astar.py`, `improved.py`) build its inputs; nothing here knows
-about maps, files or configs.
+It is one function (`_astar`, wrapped by `search` and `run_search`): an indexed 4-ary heap of (f, g, push
+number) entries over flat cell indices, one state byte per cell (blocked / open / closed) and a parent
+array. The planner modules (`astar.py`, `improved.py`) build its inputs; nothing here knows about maps,
+files or configs.
+
+Speed notes (each measured against the C++ `pyastar2d` on MovingAI maps): no O(cells) initialisation of
+`gcost` / `parent` per call (the state byte says where they are valid); decrease-key instead of lazy
+duplicates (no stale entries to pop); Floyd's bottom-up pop with branch-free comparisons; 32-byte heap
+records aligned so a node's 4 children share two cache lines; unsigned indices in the hot loop (no
+wrap-around fix-ups); bounds checks only for nodes on the grid's border.
 
 Search semantics
 ----------------
@@ -18,7 +25,8 @@ Search semantics
   paid once when the robot climbs onto it, not for every cell of its top.
 - F = G + w·H, where w = 1 (traditional) or w = 1 − ln P (Eq. 3), P = N / ((|Δx|+1)(|Δy|+1)) (Eq. 2) over the
   rectangle spanned by the node and the goal, counted in O(1) from a summed-area table, floored at `p_floor`.
-- "expanded" counts nodes taken off the open list (the paper's "number of nodes"); "generated" counts pushes.
+- "expanded" counts nodes taken off the open list (the paper's "number of nodes"); "generated" counts pushes
+  (an open cell's entry replaced with a lower G counts as a push, as it did with lazy duplicates).
 - Ties on F break toward larger G, then toward the earlier push: deterministic.
 - Closed nodes are never reopened (with w > 1 the result is then not guaranteed optimal; with an admissible,
   consistent heuristic and w = 1 it is optimal).
@@ -63,68 +71,155 @@ def _heuristic(kind: int, dx: float, dy: float) -> float:
     return 0.0
 
 
+# Per-cell search state, one byte per cell: `blocked` bit set by the caller, the others by the search.
+# A cell's `gcost` / `parent` are only meaningful once OPEN is set, so those arrays need no per-call init.
+BLOCKED, CLOSED, OPEN = 1, 2, 4
+# For the diagonal move k (4..7), the bits (in a mask of blocked orthogonal moves 0..3) of the two
+# orthogonal neighbours it passes between: NE = E|N, NW = W|N, SW = W|S, SE = E|S.
+N8_CORNER = np.array([0, 0, 0, 0, 0b0011, 0b0110, 0b1100, 0b1001], dtype=np.int64)
+
+
 @njit(cache=True, inline="always")
-def _before(f1, g1, s1, f2, g2, s2) -> bool:
-    """Heap order: smaller F first; on equal F, larger G (deeper) first; then the earlier push.
+def _before(f1, g1, k1, f2, g2, k2):
+    """Heap order: smaller F first; on equal F, larger G (deeper) first; then the earlier push (`k` is
+    the push sequence number in the high bits, the cell in the low bits, so comparing `k` compares pushes).
 
     "Equal" allows TIE_EPS: sums of 1 and √2 taken in different orders differ in their last bits, and
     without the tolerance those float ties would be broken at random, which makes A* wander over whole
     plateaus of equal-cost paths (distinct true costs a + b√2 on maps below 10⁴ cells a side differ by
-    more than 1e-5, far above TIE_EPS)."""
-    if f1 < f2 - TIE_EPS:
-        return True
-    if f1 > f2 + TIE_EPS:
-        return False
-    if g1 > g2 + TIE_EPS:
-        return True
-    if g1 < g2 - TIE_EPS:
-        return False
-    return s1 < s2
+    more than 1e-5, far above TIE_EPS).
+
+    Written without short-circuits (`&`, `|` on booleans), so it compiles to flag arithmetic instead of
+    branches: in the heap's sift loops the outcome is a coin flip, and mispredicted branches were the
+    largest cost of an expansion. Same truth table as the chain of `if`s it replaces."""
+    f_less = f1 < f2 - TIE_EPS
+    f_tie = not (f1 > f2 + TIE_EPS)
+    g_more = g1 > g2 + TIE_EPS
+    g_tie = not (g1 < g2 - TIE_EPS)
+    return f_less | (f_tie & (g_more | (g_tie & (k1 < k2))))
 
 
-@njit(cache=True)
-def _sift_up(hf, hg, hs, hn, i):
-    # "hole" insertion: parents move down until the new entry's place is found, then it is written once
-    f, g, s, nd = hf[i], hg[i], hs[i], hn[i]
+# The open list is an indexed 4-ary heap. Entry i is the 32-byte record (f, g, key, unused) at float64
+# offset 12 + 4i of one buffer `h`, `hk` being the same memory viewed as int64 (key = seq << shift | cell,
+# so comparing keys compares push numbers); records 0..2 are unused so that the 4 children 4i+1..4i+4 of
+# an entry fill two whole cache lines (the buffer starts on a 64-byte boundary). `pos[cell]` is the slot
+# of an open cell's entry. Slots are unsigned integers: numba then knows they are not negative and drops
+# the wrap-around fix-up (a[-1] = last) of every access, about a third of the instructions of a sift step.
+_U1 = np.uint64(1)
+_U2 = np.uint64(2)
+_U3 = np.uint64(3)
+_U4 = np.uint64(4)
+_OFF = np.uint64(12)
+
+
+@njit(cache=True, inline="always")
+def _get(h, hk, i):
+    """The (f, g, key) of heap slot i."""
+    r = _OFF + _U4 * np.uint64(i)
+    return h[r], h[r + _U1], hk[r + _U2]
+
+
+@njit(cache=True, inline="always")
+def _place(h, hk, pos, cell_mask, i, f, g, k):
+    """Write the entry (f, g, k) at heap slot i."""
+    i = np.uint64(i)
+    r = _OFF + _U4 * i
+    h[r] = f
+    h[r + _U1] = g
+    hk[r + _U2] = k
+    pos[np.uint64(k & cell_mask)] = i
+
+
+@njit(cache=True, inline="always")
+def _better(h, hk, i, j):
+    """Slot i's entry comes before slot j's."""
+    fi, gi, ki = _get(h, hk, i)
+    fj, gj, kj = _get(h, hk, j)
+    return _before(fi, gi, ki, fj, gj, kj)
+
+
+@njit(cache=True, inline="always")
+def _best_child(h, hk, c):
+    """The slot among the 4 children c..c+3 whose entry comes first (branch-free tournament; missing
+    children are +inf sentinels, see `_sentinels`)."""
+    a = c + np.uint64(_better(h, hk, c + _U1, c))
+    b = c + _U2 + np.uint64(_better(h, hk, c + _U3, c + _U2))
+    return b if _better(h, hk, b, a) else a
+
+
+@njit(cache=True, inline="always")
+def _sentinels(h, n):
+    """f = +inf in the 3 slots after the last of n entries, so the missing children of a slot are never
+    chosen (the heap keeps room for them)."""
+    r = _OFF + _U4 * np.uint64(n)
+    h[r] = np.inf
+    h[r + _U4] = np.inf
+    h[r + _U4 + _U4] = np.inf
+
+
+@njit(cache=True, inline="always")
+def _sift_up(h, hk, pos, cell_mask, i, f, g, k):
+    """Place the entry (f, g, k) at hole i, moving parents down until its place is found."""
+    i = np.uint64(i)
     while i > 0:
-        p = (i - 1) >> 1
-        if _before(f, g, s, hf[p], hg[p], hs[p]):
-            hf[i] = hf[p]
-            hg[i] = hg[p]
-            hs[i] = hs[p]
-            hn[i] = hn[p]
+        p = (i - _U1) >> _U2
+        fp, gp, kp = _get(h, hk, p)
+        if _before(f, g, k, fp, gp, kp):
+            _place(h, hk, pos, cell_mask, i, fp, gp, kp)
             i = p
         else:
             break
-    hf[i] = f
-    hg[i] = g
-    hs[i] = s
-    hn[i] = nd
+    _place(h, hk, pos, cell_mask, i, f, g, k)
+
+
+@njit(cache=True, inline="always")
+def _sift_down(h, hk, pos, cell_mask, i, n, f, g, k):
+    """Place the entry (f, g, k) at hole i of a heap of n entries, moving better children up."""
+    _sentinels(h, n)
+    i = np.uint64(i)
+    n = np.uint64(n)
+    while True:
+        c = _U4 * i + _U1
+        if c >= n:
+            break
+        c = _best_child(h, hk, c)
+        fc, gc, kc = _get(h, hk, c)
+        if _before(fc, gc, kc, f, g, k):
+            _place(h, hk, pos, cell_mask, i, fc, gc, kc)
+            i = c
+        else:
+            break
+    _place(h, hk, pos, cell_mask, i, f, g, k)
+
+
+@njit(cache=True, inline="always")
+def _pop_fill(h, hk, pos, cell_mask, n):
+    """Refill the root after a pop; the heap now holds n entries and its former last entry sits at slot n.
+
+    Floyd's bottom-up variant: the hole sinks to a leaf along the best child (branch-free comparisons,
+    no test against the entry being placed), then that entry is sifted up from the leaf; it came from the
+    bottom, so it rarely climbs far."""
+    f, g, k = _get(h, hk, n)
+    _sentinels(h, n)
+    n = np.uint64(n)
+    i = np.uint64(0)
+    c = _U1
+    while c < n:
+        c = _best_child(h, hk, c)
+        fc, gc, kc = _get(h, hk, c)
+        _place(h, hk, pos, cell_mask, i, fc, gc, kc)
+        i = c
+        c = _U4 * i + _U1
+    _sift_up(h, hk, pos, cell_mask, i, f, g, k)
 
 
 @njit(cache=True)
-def _sift_down(hf, hg, hs, hn, i, n):
-    f, g, s, nd = hf[i], hg[i], hs[i], hn[i]
-    while True:
-        l = 2 * i + 1
-        if l >= n:
-            break
-        m = l
-        r = l + 1
-        if r < n and _before(hf[r], hg[r], hs[r], hf[l], hg[l], hs[l]):
-            m = r
-        if _before(hf[m], hg[m], hs[m], f, g, s):
-            hf[i] = hf[m]
-            hg[i] = hg[m]
-            hs[i] = hs[m]
-            hn[i] = hn[m]
-            i = m
-        else:
-            break
-    hf[i] = f
-    hg[i] = g
-    hs[i] = s
-    hn[i] = nd
+def _heap_buffer(cap):
+    """A heap buffer for cap entries (plus the 3 unused records), starting on a 64-byte boundary."""
+    size = 12 + 4 * cap
+    raw = np.empty(size + 8, np.float64)
+    skip = ((64 - raw.ctypes.data % 64) % 64) // 8
+    return raw[skip : skip + size]
 
 
 @njit(cache=True)
@@ -140,6 +235,185 @@ def _p_weight(sat, W, x, y, gx, gy, p_floor):
     if p < p_floor:
         p = p_floor
     return 1.0 - math.log(p), p
+
+
+@njit(cache=True, error_model="numpy")
+def _astar(
+    state,  # uint8 [H*W] in/out: BLOCKED bits on entry; CLOSED / OPEN bits added by the search
+    extra,
+    level,
+    enter,
+    jump_block,
+    W,
+    H,
+    start,
+    goal,
+    heur,
+    corner_nocut,
+    use_p_weight,
+    sat,
+    p_floor,
+    adaptive,
+    th2,
+    th3,
+    ring_dx,
+    ring_dy,
+    ring_cost,
+    ring_radius,
+    ring_ptr,
+    ring_offx,
+    ring_offy,
+    parent,  # int [H*W] out, valid where OPEN (no initialisation needed)
+    gcost,  # float64 [H*W] out, valid where OPEN (no initialisation needed)
+):
+    """The search itself (see `search` for the arguments and the module docstring for the semantics).
+
+    A cell reached again with a lower G has its heap entry replaced in place (decrease-key) rather than
+    pushed again; the replacement takes a new push number, so the order of the pops, and the counts, are
+    those of a heap of lazy duplicates (whose stale entries were skipped when popped)."""
+    N = W * H
+    use_extra = extra.shape[0] == N
+    use_levels = level.shape[0] == N
+    shift = 1
+    while (1 << shift) < N:
+        shift += 1
+    cell_mask = (1 << shift) - 1
+    cap = 4096
+    h = _heap_buffer(cap)
+    hk = h.view(np.int64)
+    pos = np.empty(N, np.int32)  # heap slot of each open cell (valid while OPEN and not CLOSED)
+    gx = goal % W
+    gy = goal // W
+    sx = start % W
+    sy = start // W
+    gcost[start] = 0.0
+    parent[start] = -1
+    state[start] |= OPEN
+    w0 = 1.0
+    if use_p_weight:
+        w0, _ = _p_weight(sat, W, sx, sy, gx, gy, p_floor)
+    _place(h, hk, pos, cell_mask, 0, w0 * _heuristic(heur, sx - gx, sy - gy), 0.0, start)  # push 0
+    n = 1
+    seq = 1
+    generated = 1
+    expanded = 0
+    found = False
+    nring = ring_dx.shape[0]
+    uW = np.uint64(W)
+    while n > 0:
+        _, g_node, key = _get(h, hk, 0)
+        node = key & cell_mask
+        n -= 1
+        if n > 0:
+            _pop_fill(h, hk, pos, cell_mask, n)
+        unode = np.uint64(node)  # unsigned cell indices, as for heap slots: no wrap-around fix-ups
+        state[unode] |= CLOSED
+        expanded += 1
+        if node == goal:
+            found = True
+            break
+        x = np.int64(unode % uW)
+        y = np.int64(unode // uW)
+        interior = x > 0 and y > 0 and x < W - 1 and y < H - 1  # all 8 neighbours inside the grid
+        p_here = 1.0
+        if use_p_weight or adaptive:
+            _, p_here = _p_weight(sat, W, x, y, gx, gy, 0.0)
+        radius = 1
+        if adaptive:
+            if p_here < th3:
+                radius = 3
+            elif p_here < th2:
+                radius = 2
+        n_moves = 8
+        if radius > 1:
+            n_moves = 8 + nring
+        blocked_orth = 0  # bit k set: the orthogonal neighbour k (E, N, W, S) is blocked or outside
+        for k in range(n_moves):
+            if k < 8:
+                if k >= 4 and corner_nocut and (blocked_orth & N8_CORNER[k]) != 0:
+                    continue  # the diagonal would cut a blocked corner (or leave the grid)
+                dx = N8_DX[k]
+                dy = N8_DY[k]
+                nx = x + dx
+                ny = y + dy
+                if not interior and (nx < 0 or ny < 0 or nx >= W or ny >= H):
+                    if k < 4:
+                        blocked_orth |= 1 << k
+                    continue
+                nb = node + dy * W + dx
+                ub = np.uint64(nb)
+                s = state[ub]
+                if k < 4:
+                    step = 1.0
+                    if (s & BLOCKED) != 0:
+                        blocked_orth |= 1 << k
+                else:
+                    step = SQRT2
+                if (s & (BLOCKED | CLOSED)) != 0:
+                    continue
+            else:
+                m = k - 8
+                if ring_radius[m] > radius:
+                    continue
+                dx = ring_dx[m]
+                dy = ring_dy[m]
+                nx = x + dx
+                ny = y + dy
+                if nx < 0 or ny < 0 or nx >= W or ny >= H:
+                    continue
+                nb = ny * W + nx
+                ub = np.uint64(nb)
+                s = state[ub]
+                if (s & BLOCKED) != 0:
+                    continue
+                ok = True
+                for q in range(ring_ptr[m], ring_ptr[m + 1]):
+                    cx = x + ring_offx[q]
+                    cy = y + ring_offy[q]
+                    if cx < 0 or cy < 0 or cx >= W or cy >= H:
+                        continue
+                    if jump_block[cy * W + cx] == 1:
+                        ok = False
+                        break
+                if not ok:
+                    continue
+                if (s & CLOSED) != 0:
+                    continue
+                step = ring_cost[m]
+            ng = g_node + step
+            if use_extra:
+                ng += extra[ub]
+            if use_levels and level[ub] != level[unode]:
+                ng += enter[ub]
+            g_old = gcost[ub] if (s & OPEN) != 0 else np.inf
+            if ng < g_old:
+                state[ub] = s | OPEN
+                gcost[ub] = ng
+                parent[ub] = node
+                w = 1.0
+                if use_p_weight:
+                    w, _ = _p_weight(sat, W, nx, ny, gx, gy, p_floor)
+                f = ng + w * _heuristic(heur, nx - gx, ny - gy)
+                if n + 4 >= cap:  # room for one more entry and the sentinels
+                    cap *= 2
+                    h2 = _heap_buffer(cap)
+                    h2[: 12 + 4 * n] = h[: 12 + 4 * n]
+                    h = h2
+                    hk = h2.view(np.int64)
+                key = (seq << shift) | nb
+                if (s & OPEN) == 0:
+                    _sift_up(h, hk, pos, cell_mask, n, f, ng, key)
+                    n += 1
+                else:  # already in the heap: replace its entry (as if pushed anew) and restore the order
+                    i = pos[ub]
+                    fi, gi, ki = _get(h, hk, i)
+                    if _before(f, ng, key, fi, gi, ki):
+                        _sift_up(h, hk, pos, cell_mask, i, f, ng, key)
+                    else:  # a G lower only by rounding: same F and G classes, later push, so it sinks
+                        _sift_down(h, hk, pos, cell_mask, i, n, f, ng, key)
+                seq += 1
+                generated += 1
+    return found, expanded, generated
 
 
 @njit(cache=True)
@@ -168,148 +442,48 @@ def search(
     ring_ptr,  # ring move m touches offsets ring_off[ring_ptr[m]:ring_ptr[m+1]]
     ring_offx,
     ring_offy,
-    parent,  # int64 [H*W] out
-    gcost,  # float64 [H*W] out
+    parent,  # int64 [H*W] out (-1 where never reached)
+    gcost,  # float64 [H*W] out (inf where never reached)
     closed,  # uint8 [H*W] out (expanded mask)
 ):
+    """The search with full output arrays (`run_search` calls `_astar` directly and skips the O(H*W)
+    initialisation of `parent` and `gcost`, which it never reads outside the path)."""
     N = W * H
-    use_extra = extra.shape[0] == N
-    use_levels = level.shape[0] == N
+    state = np.empty(N, np.uint8)
     for i in range(N):
         parent[i] = -1
         gcost[i] = np.inf
-        closed[i] = 0
-    cap = 1024
-    hf = np.empty(cap, np.float64)
-    hg = np.empty(cap, np.float64)
-    hs = np.empty(cap, np.int64)
-    hn = np.empty(cap, np.int64)
-    n = 0
-    seq = 0
-    gx = goal % W
-    gy = goal // W
-    sx = start % W
-    sy = start // W
-    gcost[start] = 0.0
-    w0 = 1.0
-    if use_p_weight:
-        w0, _ = _p_weight(sat, W, sx, sy, gx, gy, p_floor)
-    hf[0] = w0 * _heuristic(heur, sx - gx, sy - gy)
-    hg[0] = 0.0
-    hs[0] = 0
-    hn[0] = start
-    n = 1
-    seq = 1
-    generated = 1
-    expanded = 0
-    found = False
-    nring = ring_dx.shape[0]
-    while n > 0:
-        node = hn[0]
-        g_node = hg[0]
-        n -= 1
-        if n > 0:
-            hf[0] = hf[n]
-            hg[0] = hg[n]
-            hs[0] = hs[n]
-            hn[0] = hn[n]
-            _sift_down(hf, hg, hs, hn, 0, n)
-        if closed[node] == 1 or g_node > gcost[node]:
-            continue
-        closed[node] = 1
-        expanded += 1
-        if node == goal:
-            found = True
-            break
-        x = node % W
-        y = node // W
-        p_here = 1.0
-        if use_p_weight or adaptive:
-            _, p_here = _p_weight(sat, W, x, y, gx, gy, 0.0)
-        radius = 1
-        if adaptive:
-            if p_here < th3:
-                radius = 3
-            elif p_here < th2:
-                radius = 2
-        n_moves = 8
-        if radius > 1:
-            n_moves = 8 + nring
-        for k in range(n_moves):
-            if k < 8:
-                dx = N8_DX[k]
-                dy = N8_DY[k]
-                nx = x + dx
-                ny = y + dy
-                if nx < 0 or ny < 0 or nx >= W or ny >= H:
-                    continue
-                nb = ny * W + nx
-                if blocked[nb] == 1:
-                    continue
-                if dx != 0 and dy != 0:
-                    if corner_nocut and (blocked[y * W + nx] == 1 or blocked[ny * W + x] == 1):
-                        continue
-                    step = SQRT2
-                else:
-                    step = 1.0
-            else:
-                m = k - 8
-                if ring_radius[m] > radius:
-                    continue
-                dx = ring_dx[m]
-                dy = ring_dy[m]
-                nx = x + dx
-                ny = y + dy
-                if nx < 0 or ny < 0 or nx >= W or ny >= H:
-                    continue
-                nb = ny * W + nx
-                if blocked[nb] == 1:
-                    continue
-                ok = True
-                for q in range(ring_ptr[m], ring_ptr[m + 1]):
-                    cx = x + ring_offx[q]
-                    cy = y + ring_offy[q]
-                    if cx < 0 or cy < 0 or cx >= W or cy >= H:
-                        continue
-                    if jump_block[cy * W + cx] == 1:
-                        ok = False
-                        break
-                if not ok:
-                    continue
-                step = ring_cost[m]
-            if closed[nb] == 1:
-                continue
-            ng = g_node + step
-            if use_extra:
-                ng += extra[nb]
-            if use_levels and level[nb] != level[node]:
-                ng += enter[nb]
-            if ng < gcost[nb]:
-                gcost[nb] = ng
-                parent[nb] = node
-                w = 1.0
-                if use_p_weight:
-                    w, _ = _p_weight(sat, W, nx, ny, gx, gy, p_floor)
-                f = ng + w * _heuristic(heur, nx - gx, ny - gy)
-                if n == cap:
-                    cap *= 2
-                    hf2 = np.empty(cap, np.float64)
-                    hg2 = np.empty(cap, np.float64)
-                    hs2 = np.empty(cap, np.int64)
-                    hn2 = np.empty(cap, np.int64)
-                    hf2[:n] = hf[:n]
-                    hg2[:n] = hg[:n]
-                    hs2[:n] = hs[:n]
-                    hn2[:n] = hn[:n]
-                    hf, hg, hs, hn = hf2, hg2, hs2, hn2
-                hf[n] = f
-                hg[n] = ng
-                hs[n] = seq
-                hn[n] = nb
-                seq += 1
-                _sift_up(hf, hg, hs, hn, n)
-                n += 1
-                generated += 1
+        state[i] = BLOCKED if blocked[i] == 1 else 0
+    found, expanded, generated = _astar(
+        state,
+        extra,
+        level,
+        enter,
+        jump_block,
+        W,
+        H,
+        start,
+        goal,
+        heur,
+        corner_nocut,
+        use_p_weight,
+        sat,
+        p_floor,
+        adaptive,
+        th2,
+        th3,
+        ring_dx,
+        ring_dy,
+        ring_cost,
+        ring_radius,
+        ring_ptr,
+        ring_offx,
+        ring_offy,
+        parent,
+        gcost,
+    )
+    for i in range(N):
+        closed[i] = 1 if (state[i] & CLOSED) != 0 else 0
     return found, expanded, generated
 
 
@@ -431,7 +605,13 @@ def run_search(
     """Run the kernel on a blocked mask ([H, W] bool, indexed [y, x]). Returns
     (found, cells (m, 2) int [x, y], cost, expanded, generated, closed mask [H, W] bool)."""
     H, W = blocked.shape
-    b = np.ascontiguousarray(blocked, dtype=np.uint8).ravel()
+    if H * W >= 1 << 30:
+        raise ValueError("grid too large for the kernel's packed heap keys (at most 2**30 cells)")
+    # the per-cell state starts as the blocked mask (a fresh copy: the search marks it up)
+    if blocked.dtype == np.bool_:
+        state = np.array(blocked, dtype=np.uint8, order="C").ravel()
+    else:
+        state = (np.ascontiguousarray(blocked, dtype=np.uint8) == 1).astype(np.uint8).ravel()
     # arrays that are absent (or all zero) are passed empty, and the kernel skips reading them
     ex = np.zeros(0) if extra is None else np.ascontiguousarray(extra, dtype=np.float64).ravel()
     if level is None or enter is None or not level.any():
@@ -439,17 +619,22 @@ def run_search(
     else:
         lv = np.ascontiguousarray(level, dtype=np.int64).ravel()
         en = np.ascontiguousarray(enter, dtype=np.float64).ravel()
-    jb = b if jump_block is None else np.ascontiguousarray(jump_block, dtype=np.uint8).ravel()
+    if not adaptive:
+        jb = np.zeros(0, np.uint8)  # only ring moves read it
+    elif jump_block is None:
+        jb = (state & BLOCKED).astype(np.uint8)
+    else:
+        jb = np.ascontiguousarray(jump_block, dtype=np.uint8).ravel()
     need_sat = use_p_weight or adaptive
     sat = summed_area_table(blocked if p_mask is None else p_mask) if need_sat else np.zeros(1, np.int64)
     ring = RING if adaptive else NO_RING
-    parent = np.empty(H * W, np.int64)
+    # valid only where the search reached (OPEN), which is all `trace_path` and the goal's cost read
+    parent = np.empty(H * W, np.int32)
     gcost = np.empty(H * W, np.float64)
-    closed = np.empty(H * W, np.uint8)
     s = start[1] * W + start[0]
     g = goal[1] * W + goal[0]
-    found, expanded, generated = search(
-        b,
+    found, expanded, generated = _astar(
+        state,
         ex,
         lv,
         en,
@@ -469,7 +654,6 @@ def run_search(
         *ring,
         parent,
         gcost,
-        closed,
     )
     if found:
         nodes = trace_path(parent, g)
@@ -478,7 +662,8 @@ def run_search(
     else:
         cells = np.zeros((0, 2), np.int64)
         cost = float("inf")
-    return found, cells, cost, int(expanded), int(generated), closed.reshape(H, W).astype(bool)
+    closed = (state & CLOSED).astype(bool).reshape(H, W)
+    return found, cells, cost, int(expanded), int(generated), closed
 
 
 _COMPILED = False
@@ -508,6 +693,31 @@ def ensure_compiled() -> None:
             th2=0.5,
             th3=0.1,
         )
+    # the public full-output entry point (run_search calls `_astar` directly, with int32 parents)
+    z = np.zeros(0, np.int64)
+    search(
+        b.ravel().astype(np.uint8),
+        np.zeros(0),
+        z,
+        np.zeros(0),
+        b.ravel().astype(np.uint8),
+        4,
+        4,
+        0,
+        15,
+        HEUR_OCTILE,
+        True,
+        False,
+        np.zeros(1, np.int64),
+        1.0,
+        False,
+        0.0,
+        0.0,
+        *NO_RING,
+        np.empty(16, np.int64),
+        np.empty(16),
+        np.empty(16, np.uint8),
+    )
     los_exact(b, 0.0, 0.0, 3.0, 3.0)
     los_clear(b, 0.0, 0.0, 3.0, 3.0, 0.0)
     path_clearance(b, np.array([[0.0, 0.0], [3.0, 3.0]]))

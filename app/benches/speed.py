@@ -147,9 +147,10 @@ def memory_1024() -> dict:
         r = planner.plan(gm)
         _, peak = tracemalloc.get_traced_memory()
         tracemalloc.stop()
-        # the open list lives inside the numba kernel (not traced): 4 arrays of 8 bytes per pushed node,
-        # at most `generated` entries (doubling growth: at most 2x that capacity)
-        heap = 2 * 32 * r.metrics["generated"]
+        # the open list lives inside the numba kernel (not traced): 32-byte records, at most one per open
+        # cell (decrease-key), capacity doubling, plus a 4-byte slot index per cell; 2 x 32 x `generated`
+        # + 4 x cells bounds it
+        heap = 2 * 32 * r.metrics["generated"] + 4 * gm.cells.size
         out[pname] = {
             "peak_mb": peak / 2**20,
             "bytes_per_cell": peak / gm.cells.size,
