@@ -20,8 +20,8 @@ from .grid import Cell, GridMap, MapError
 @dataclass
 class PlanningGrid:
     blocked: np.ndarray  # bool [H, W]
-    level: np.ndarray  # int64 [H, W]: 0 = ground, k = the k-th connected region of passable steps
-    enter: np.ndarray  # float64 [H, W]: crossing cost, paid when a move enters a step region
+    level: np.ndarray | None  # int64 [H, W]: 0 = ground, k = k-th region of passable steps (None: no steps)
+    enter: np.ndarray | None  # float64 [H, W]: crossing cost, paid when a move enters a step region
     passable_steps: np.ndarray  # bool [H, W]
     start: tuple[int, int]
     goal: tuple[int, int]
@@ -39,11 +39,11 @@ def planning_grid(
     gm: GridMap, start: tuple[int, int] | None = None, goal: tuple[int, int] | None = None
 ) -> PlanningGrid:
     blocked = gm.known_obstacles()
-    enter = np.zeros(gm.cells.shape, dtype=np.float64)
-    level = np.zeros(gm.cells.shape, dtype=np.int64)
-    steps = gm.steps()
-    passable = np.zeros_like(steps)
-    if steps.any():
+    enter = level = None
+    has_steps = int(gm.cells.max()) >= Cell.STEP  # one cheap pass; most maps have no steps
+    steps = gm.steps() if has_steps else None
+    passable = np.zeros(gm.cells.shape, dtype=bool)
+    if has_steps and steps.any():
         costs = _crossing_costs(gm)
         if costs is None:
             blocked = blocked | steps
@@ -54,6 +54,7 @@ def planning_grid(
             blocked = blocked | impassable
             passable = steps & ~impassable
             enter = np.where(passable, step_extra, 0.0)
+            level = np.zeros(gm.cells.shape, dtype=np.int64)
             # one region per connected step top of one height: climbing on costs once, driving along it
             # costs its length only
             for h in np.unique(gm.heights[passable]):
