@@ -25,6 +25,7 @@ from typing import Any
 import yaml
 
 from planners.grid import Cell, DynamicObstacle, GridMap, MapError, random_map
+from planners.io import write_atomic
 from planners.params import ParamError, as_dict, param, with_overrides
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
@@ -162,23 +163,8 @@ def parse_map(filename: str, content: bytes, *, max_unpacked: int = 64 * 1024 * 
 
 
 def atomic_write(path: Path, data: str | bytes) -> None:
-    """Write `data` to `path` atomically: a temporary file in the same directory, fsync, then rename.
-
-    A failure at any point leaves the previous file untouched and no temporary file behind."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    raw = data.encode() if isinstance(data, str) else data
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(raw)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
+    """Write `data` to `path` atomically (the map library's writer: temp file, fsync, rename)."""
+    write_atomic(path, data)
 
 
 def is_bundled(path: Path) -> bool:

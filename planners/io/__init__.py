@@ -36,6 +36,7 @@ __all__ = [
     "loads_map",
     "save_map",
     "save_ros",
+    "write_atomic",
 ]
 
 _MOVINGAI_HEAD = re.compile(rb"\A(?:\xef\xbb\xbf)?\s*type[ \t]+\S")

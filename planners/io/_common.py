@@ -157,9 +157,14 @@ def yaml_str(s: str) -> str:
     return yaml.safe_dump(s, allow_unicode=True, default_style='"', width=1 << 30).rstrip("\n")
 
 
-def write_atomic(path: str | os.PathLike, data: bytes) -> None:
-    """Write `data` to `path` atomically: a temporary file in the same directory, fsync, then os.replace."""
+def write_atomic(path: str | os.PathLike, data: bytes | str) -> None:
+    """Write `data` to `path` atomically: a temporary file in the same directory, fsync, then os.replace.
+
+    A failure at any point leaves the previous file untouched and no temporary file behind."""
     path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if isinstance(data, str):
+        data = data.encode("utf-8")
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as f:
