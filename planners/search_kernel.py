@@ -1,7 +1,7 @@
 """The grid best-first search kernel shared by Dijkstra, traditional A* and the improved A*.
 
 This is the hot loop, compiled with numba (pure Python reaches ~0.2 M expansions/s; this reaches millions).
-It is one function (`_astar`, wrapped by `search` and `run_search`): an indexed 4-ary heap of (f, g, push
+It is one function (`_astar`, driven by `run_search`): an indexed 4-ary heap of (f, g, push
 number) entries over flat cell indices, one state byte per cell (blocked / open / closed) and a parent
 array. The planner modules (`astar.py`, `improved.py`) build its inputs; nothing here knows about maps,
 files or configs.
@@ -240,33 +240,33 @@ def _p_weight(sat, W, x, y, gx, gy, p_floor):
 @njit(cache=True, error_model="numpy")
 def _astar(
     state,  # uint8 [H*W] in/out: BLOCKED bits on entry; CLOSED / OPEN bits added by the search
-    extra,
-    level,
-    enter,
-    jump_block,
+    extra,  # float64 [H*W] (or empty: none): extra cost paid on entering a cell
+    level,  # int64 [H*W] (or empty): region label, 0 = ground, k = k-th step region
+    enter,  # float64 [H*W] (or empty): cost paid on entering a cell from another region (a crossing)
+    jump_block,  # uint8 [H*W]: cells a ring move may not touch
     W,
     H,
-    start,
-    goal,
-    heur,
+    start,  # flat index
+    goal,  # flat index
+    heur,  # one of HEURISTICS' values
     corner_nocut,
-    use_p_weight,
-    sat,
+    use_p_weight,  # Eq. 3's weight instead of 1
+    sat,  # int64 [(H+1)*(W+1)] summed-area table of the obstacle mask used for P (Eq. 2)
     p_floor,
-    adaptive,
-    th2,
-    th3,
+    adaptive,  # allow the ring moves where P is small
+    th2,  # P below this -> 5x5 ring moves allowed
+    th3,  # P below this -> 7x7 ring moves allowed
     ring_dx,
     ring_dy,
     ring_cost,
-    ring_radius,
-    ring_ptr,
+    ring_radius,  # 2 or 3 for each ring move
+    ring_ptr,  # ring move m touches offsets ring_off[ring_ptr[m]:ring_ptr[m+1]]
     ring_offx,
     ring_offy,
     parent,  # int [H*W] out, valid where OPEN (no initialisation needed)
     gcost,  # float64 [H*W] out, valid where OPEN (no initialisation needed)
 ):
-    """The search itself (see `search` for the arguments and the module docstring for the semantics).
+    """The search itself (arguments above; semantics in the module docstring).
 
     A cell reached again with a lower G has its heap entry replaced in place (decrease-key) rather than
     pushed again; the replacement takes a new push number, so the order of the pops, and the counts, are
@@ -413,77 +413,6 @@ def _astar(
                         _sift_down(h, hk, pos, cell_mask, i, n, f, ng, key)
                 seq += 1
                 generated += 1
-    return found, expanded, generated
-
-
-@njit(cache=True)
-def search(
-    blocked,  # uint8 [H*W]: 1 = cannot be entered
-    extra,  # float64 [H*W]: extra cost paid on entering a cell
-    level,  # int64 [H*W]: region label (0 = ground, k = k-th step region)
-    enter,  # float64 [H*W]: cost paid on entering a cell from a cell of another region (a crossing)
-    jump_block,  # uint8 [H*W]: cells a ring move may not touch
-    W,
-    H,
-    start,
-    goal,
-    heur,
-    corner_nocut,
-    use_p_weight,
-    sat,  # int64 [(H+1)*(W+1)] summed-area table of the obstacle mask used for P
-    p_floor,
-    adaptive,
-    th2,  # P below this -> 5x5 ring moves allowed
-    th3,  # P below this -> 7x7 ring moves allowed
-    ring_dx,
-    ring_dy,
-    ring_cost,
-    ring_radius,  # 2 or 3 for each ring move
-    ring_ptr,  # ring move m touches offsets ring_off[ring_ptr[m]:ring_ptr[m+1]]
-    ring_offx,
-    ring_offy,
-    parent,  # int64 [H*W] out (-1 where never reached)
-    gcost,  # float64 [H*W] out (inf where never reached)
-    closed,  # uint8 [H*W] out (expanded mask)
-):
-    """The search with full output arrays (`run_search` calls `_astar` directly and skips the O(H*W)
-    initialisation of `parent` and `gcost`, which it never reads outside the path)."""
-    N = W * H
-    state = np.empty(N, np.uint8)
-    for i in range(N):
-        parent[i] = -1
-        gcost[i] = np.inf
-        state[i] = BLOCKED if blocked[i] == 1 else 0
-    found, expanded, generated = _astar(
-        state,
-        extra,
-        level,
-        enter,
-        jump_block,
-        W,
-        H,
-        start,
-        goal,
-        heur,
-        corner_nocut,
-        use_p_weight,
-        sat,
-        p_floor,
-        adaptive,
-        th2,
-        th3,
-        ring_dx,
-        ring_dy,
-        ring_cost,
-        ring_radius,
-        ring_ptr,
-        ring_offx,
-        ring_offy,
-        parent,
-        gcost,
-    )
-    for i in range(N):
-        closed[i] = 1 if (state[i] & CLOSED) != 0 else 0
     return found, expanded, generated
 
 
@@ -693,31 +622,6 @@ def ensure_compiled() -> None:
             th2=0.5,
             th3=0.1,
         )
-    # the public full-output entry point (run_search calls `_astar` directly, with int32 parents)
-    z = np.zeros(0, np.int64)
-    search(
-        b.ravel().astype(np.uint8),
-        np.zeros(0),
-        z,
-        np.zeros(0),
-        b.ravel().astype(np.uint8),
-        4,
-        4,
-        0,
-        15,
-        HEUR_OCTILE,
-        True,
-        False,
-        np.zeros(1, np.int64),
-        1.0,
-        False,
-        0.0,
-        0.0,
-        *NO_RING,
-        np.empty(16, np.int64),
-        np.empty(16),
-        np.empty(16, np.uint8),
-    )
     los_exact(b, 0.0, 0.0, 3.0, 3.0)
     los_clear(b, 0.0, 0.0, 3.0, 3.0, 0.0)
     path_clearance(b, np.array([[0.0, 0.0], [3.0, 3.0]]))
