@@ -150,12 +150,14 @@ def _cluttered():
     return blocked
 
 
-def _step(planner: DWAPlanner, vel=(0.4, 0.05), pose=(5.0, 4.6, 0.0), moving=True):
+def _step(planner: DWAPlanner, vel=(0.4, 0.05), pose=(5.0, 4.6, 0.0), moving=True, obs_vx=0.2):
     field = BoundaryDistanceField(_cluttered(), 10)
     obs = Obstacles(
         static=lambda x, y: field(x, y),
         positions=np.array([[7.0, 5.2]]) if moving else np.zeros((0, 2)),
-        velocities=np.array([[-0.2, 0.0]]) if moving else np.zeros((0, 2)),
+        # moving away from the robot (+x): coming at it (-x), it would leave a robot that cannot reverse no
+        # admissible sample under the dynamic_horizon check
+        velocities=np.array([[obs_vx, 0.0]]) if moving else np.zeros((0, 2)),
         radii=np.array([0.3]) if moving else np.zeros(0),
     )
     return planner.step(pose, vel, obs, target=(10.0, 10.0), start=(1.0, 1.0)), field, obs
@@ -222,10 +224,11 @@ def test_vectorised_step_equals_naive_loop(local, predict_dynamic):
     cfg = with_overrides(default_config(local), {"predict_dynamic": predict_dynamic})
     planner = DWAPlanner(local, PAPER, cfg)
     rng = np.random.default_rng(3)
-    for _ in range(6):
+    for i in range(12):
         pose = (rng.uniform(3, 8), rng.uniform(1.5, 5.0), rng.uniform(-3, 3))
         vel = (rng.uniform(0, 1), rng.uniform(-0.23, 0.23))
-        sr, field, obs = _step(planner, vel=vel, pose=pose)
+        # the obstacle moving away and coming at the robot (which exercises the dynamic_horizon check)
+        sr, field, obs = _step(planner, vel=vel, pose=pose, obs_vx=0.2 if i % 2 else -0.2)
         v, w, best = naive_step(planner, field, 1.0, pose, vel, obs, (10.0, 10.0), (1.0, 1.0))
         assert best == sr.best
         assert (v, w) == pytest.approx((sr.v, sr.w), abs=1e-12)
@@ -314,3 +317,26 @@ def test_split_overrides_routes_keys():
     )
     assert (r.v_max, d.delta, s.sensor_range, d.predict_dynamic) == (0.5, 0.3, 4.0, True)
     assert SimConfig().sensor_range == 6.0
+
+
+@pytest.mark.parametrize("local", ["dwa", "improved-dwa"])
+def test_dynamic_horizon_rejects_waiting_in_an_oncoming_obstacles_way(local):
+    # a robot at rest in open space; a worker 3.5 m to its side walks straight at it at 0.5 m/s (it arrives
+    # in ~6 s, after the 3 s prediction and the short braking horizon of a robot at rest). The paper's check
+    # (obstacles where they are now) admits every sample; the 8 s check against the worker's motion admits
+    # none, and the step evades. The vectorised step and the loop oracle agree on both.
+    field = BoundaryDistanceField(np.zeros((12, 12), dtype=bool), 10)
+    obs = Obstacles(
+        static=lambda x, y: field(x, y),
+        positions=np.array([[6.0, 2.5]]),
+        velocities=np.array([[0.0, 0.5]]),
+        radii=np.array([0.3]),
+    )
+    pose, vel = (6.0, 6.0, 0.0), (0.0, 0.0)
+    for h, all_ok in ((0.0, True), (8.0, False)):
+        planner = DWAPlanner(local, PAPER, with_overrides(default_config(local), {"dynamic_horizon": h}))
+        sr = planner.step(pose, vel, obs, target=(10.0, 6.0), start=(1.0, 6.0))
+        assert int(sr.admissible.sum()) == (len(sr.samples_v) if all_ok else 0), h
+        assert sr.mode == ("dwa" if h == 0.0 else "evade")
+        v, w, best = naive_step(planner, field, 1.0, pose, vel, obs, (10.0, 6.0), (1.0, 6.0))
+        assert best == sr.best and (v, w) == pytest.approx((sr.v, sr.w), abs=1e-12)

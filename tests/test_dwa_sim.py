@@ -81,6 +81,21 @@ def test_moving_obstacle_crossing_the_path_is_avoided():
     assert np.abs(ep.trajectory[:, 2] - 10.0).max() > 0.5
 
 
+@pytest.mark.parametrize("local", ["dwa", "improved-dwa"])
+def test_dynamic_horizon_avoids_a_side_hit_with_the_papers_model(local):
+    # the paper's model (obstacles scored where they are now, predict_dynamic off): the worker walks at
+    # 0.5 m/s across the line y = 10 and meets the robot from the side. Without the long-horizon check
+    # (dynamic_horizon = 0, the code before it) both DWAs drive into it; with the default 8 s check against
+    # its constant-velocity motion neither does, and both keep the safe distance
+    gm = crossing_map(0.0)
+    old = simulate(gm, local=local, seed=0, config={"dynamic_horizon": 0.0})
+    assert old.reason == "collision"
+    ep = simulate(gm, local=local, seed=0)
+    assert ep.config["dwa"]["dynamic_horizon"] == 8.0 and not ep.config["dwa"]["predict_dynamic"]
+    assert ep.success and ep.collisions == 0
+    assert ep.min_clearance_dynamic >= 0.65 - FIELD_TOL
+
+
 def test_dead_end_triggers_stuck_recovery():
     gm = dead_end_map()
     ep = simulate(gm, local="improved-dwa", seed=0)

@@ -132,6 +132,16 @@ class DWAConfig:
         help="score against each moving obstacle's predicted positions over the "
         "horizon, not only its current position",
     )
+    dynamic_horizon: float = param(
+        8.0,
+        lo=0.0,
+        hi=60.0,
+        unit="s",
+        source="our choice, beyond the paper (a safety check like braking, not a critic): see docs/dwa.md",
+        help="if > 0, samples are also inadmissible when they come closer than the safe distance to a moving "
+        "obstacle's constant-velocity prediction within this time, the robot holding its stop point after "
+        "its braking horizon; 0 = off",
+    )
 
     def __post_init__(self) -> None:
         validate(self)

@@ -77,6 +77,21 @@ def naive_step(
             cd = min(cd, dd)
             if k == n_pred:
                 end = (x, y, th0 + w * t)
+        # the dynamic_horizon check: the obstacles' constant-velocity prediction up to n_dyn steps, the robot
+        # on its arc until its check horizon and held at its stop point after it
+        if c.dynamic_horizon > 0.0:
+            for k in range(planner.n_dyn + 1):
+                t = k * c.dt
+                tk = min(k, int(check[s])) * c.dt
+                if abs(w) > 1e-12:
+                    px = x0 + v / w * (math.sin(th0 + w * tk) - math.sin(th0))
+                    py = y0 - v / w * (math.cos(th0 + w * tk) - math.cos(th0))
+                else:
+                    px, py = x0 + v * tk * math.cos(th0), y0 + v * tk * math.sin(th0)
+                for o in range(len(obs.radii)):
+                    ox = obs.positions[o, 0] + obs.velocities[o, 0] * t
+                    oy = obs.positions[o, 1] + obs.velocities[o, 1] * t
+                    cd = min(cd, math.hypot(px - ox, py - oy) - obs.radii[o])
         ends.append(end)
         clear_pred.append(cp)
         static_check.append(cs)

@@ -13,7 +13,11 @@ The step, top to bottom:
    positions or, with ``predict_dynamic``, at their constant-velocity predictions for that point's time.
    For the moving obstacles the robot is taken to stay where its check horizon ends (it has braked to a
    stop there) until the longest horizon, so a trajectory that stops in an oncoming obstacle's way is not
-   safe; with obstacles frozen at their current positions this changes nothing.
+   safe; with obstacles frozen at their current positions this changes nothing. With ``dynamic_horizon``
+   > 0 (default 8 s, beyond the paper: docs/dwa.md) the moving obstacles are also checked, for
+   admissibility only, at their constant-velocity predictions up to that time, the robot held at its stop
+   point: a robot that takes 10 s to reach full speed and cannot reverse must not drive, or stop, into the
+   corridor an obstacle is about to sweep.
 4. Admissibility: a sample is admissible when the clearance along its check horizon never drops below the
    safe distance. If the robot is already closer than that (a moving obstacle came to it, or an obstacle
    appeared), the bar is its current clearance: a trajectory may not get any closer, so it can escape.
@@ -93,6 +97,25 @@ class DWAPlanner:
             horizon = max(horizon, c.dt + r.v_max / (2.0 * r.acc))
         self.n_steps = max(self.n_pred, int(math.ceil(horizon / c.dt - 1e-9)))
         self.times = np.arange(self.n_steps + 1) * c.dt  # [M+1]
+        # moving obstacles are checked until the longer of the check horizon and dynamic_horizon (the robot
+        # holding its stop point after its check horizon ends)
+        self.n_dyn = max(self.n_steps, int(math.ceil(c.dynamic_horizon / c.dt - 1e-9)))
+        self.times_dyn = np.arange(self.n_dyn + 1) * c.dt  # [D+1]
+
+    @staticmethod
+    def _moving_clearance(
+        xs: np.ndarray, ys: np.ndarray, n_check: np.ndarray, obs: Obstacles, tau: np.ndarray, n: int
+    ) -> np.ndarray:
+        """[samples, n+1] clearance to the moving discs at their positions + velocity·tau[k]; after its
+        check horizon the robot has stopped and stays at that point while the obstacles move on (so stopping
+        in a moving obstacle's way is not safe)."""
+        ox = obs.positions[:, 0, None] + obs.velocities[:, 0, None] * tau[None, :]  # [o, n+1]
+        oy = obs.positions[:, 1, None] + obs.velocities[:, 1, None] * tau[None, :]
+        hold = np.minimum(np.arange(n + 1)[None, :], np.minimum(n_check, xs.shape[1] - 1)[:, None])
+        hx = np.take_along_axis(xs, hold, axis=1)
+        hy = np.take_along_axis(ys, hold, axis=1)
+        d = np.hypot(hx[None] - ox[:, None, :], hy[None] - oy[:, None, :]) - obs.radii[:, None, None]
+        return d.min(axis=0)
 
     def check_steps(self, v: np.ndarray) -> np.ndarray:
         """Per sample: how many prediction steps (after k = 0) the admissibility check covers."""
@@ -126,26 +149,27 @@ class DWAPlanner:
         k = np.arange(self.n_steps + 1)
         in_check = k[None, :] <= n_check[:, None]
         dyn = np.full(static.shape, np.inf)
+        dyn_check = np.full(V.shape, np.inf)
         if len(obs.radii):
+            # the critics see the moving obstacles at their current positions (the paper) or, with
+            # predict_dynamic, at their constant-velocity predictions
             tau = self.times if c.predict_dynamic else np.zeros_like(self.times)
-            ox = obs.positions[:, 0, None] + obs.velocities[:, 0, None] * tau[None, :]  # [o, M+1]
-            oy = obs.positions[:, 1, None] + obs.velocities[:, 1, None] * tau[None, :]
-            # after its check horizon the robot has stopped: it stays at that point while the obstacles
-            # move on (so stopping in a moving obstacle's way is not safe)
-            hold = np.minimum(k[None, :], n_check[:, None])
-            hx = np.take_along_axis(xs, hold, axis=1)
-            hy = np.take_along_axis(ys, hold, axis=1)
-            d = np.hypot(hx[None] - ox[:, None, :], hy[None] - oy[:, None, :]) - obs.radii[:, None, None]
-            dyn = d.min(axis=0)
+            dyn = self._moving_clearance(xs, ys, n_check, obs, tau, self.n_steps)
+            dyn_check = dyn.min(axis=1)
+            if c.dynamic_horizon > 0.0:
+                # admissibility also against the constant-velocity prediction up to dynamic_horizon, the
+                # robot holding its stop point after its check horizon (a robot that takes 10 s to reach
+                # 1 m/s and cannot reverse must not stop, or drive, into a moving obstacle's way)
+                d_long = self._moving_clearance(xs, ys, n_check, obs, self.times_dyn, self.n_dyn)
+                dyn_check = np.minimum(dyn_check, d_long.min(axis=1))
         clear = np.minimum(static, dyn)
         # 4. admissibility over each sample's check horizon, static and moving obstacles each with its own bar
         static_check = np.where(in_check, static, np.inf).min(axis=1)
-        dyn_check = dyn.min(axis=1)
         clearance_check = np.minimum(static_check, dyn_check)
         clearance_pred = clear[:, : self.n_pred + 1].min(axis=1)
         # the k = 0 point is the robot's position for every sample
         thr_static = min(c.safe_distance, float(static[0, 0]))
-        thr_dyn = min(c.safe_distance, float(dyn[0, 0]))
+        thr_dyn = min(c.safe_distance, float(dyn[0, 0]))  # dyn[:, 0]: the obstacles where they are now
         threshold = min(thr_static, thr_dyn)
         admissible = (static_check >= thr_static - 1e-12) & (dyn_check >= thr_dyn - 1e-12)
         if speed_cap is not None:
