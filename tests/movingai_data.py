@@ -1,21 +1,14 @@
-"""Where the MovingAI benchmark data lives: ../shared/data/movingai beside the repository (CI lays shared/
-there too). Missing data is an error, never a skip."""
+"""Where the MovingAI benchmark data lives: the repository's maps/movingai/ (or $TRENCHNAV_MOVINGAI), defined
+once in app/paths.py. Missing data is an error, never a skip."""
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-MOVINGAI = Path(os.environ.get("TRENCHNAV_MOVINGAI", ROOT.parent / "shared" / "data" / "movingai"))
+from app.paths import MOVINGAI_DIR as MOVINGAI
+from app.paths import movingai_dir
 
-
-def movingai_dir() -> Path:
-    if not MOVINGAI.is_dir():
-        raise FileNotFoundError(
-            f"MovingAI data not found at {MOVINGAI}: put shared/ beside the repository or set TRENCHNAV_MOVINGAI"
-        )
-    return MOVINGAI
+__all__ = ["MOVINGAI", "maps_with_scen", "movingai_dir"]
 
 
 def maps_with_scen() -> list[Path]:

@@ -131,3 +131,44 @@ def test_parameter_widgets_are_generated_from_the_specs(dash):
     assert names == {s.name for s in specs(ImprovedConfig)}
     assert ("dwa", "critics") not in dash._param_widgets
     assert ("dwa", "alpha") in dash._param_widgets and ("robot", "v_max") in dash._param_widgets
+
+
+def test_a_movingai_map_loads_through_the_bundled_map_list_and_both_planners_find_a_path(tmp_path):
+    # The MovingAI benchmark maps sit in the Map panel's bundled list beside the YAML maps; choosing one and
+    # clicking "Load bundled map" loads exactly what planners.io reads from the file (start and goal: the
+    # first problem of its .scen file), and both planners draw a path between them.
+    from app.dashboard.state import is_bundled
+    from app.paths import MAPS_DIR, movingai_dir
+    from planners import io
+
+    on_disk = sorted(p.stem for p in movingai_dir().glob("*.map"))
+    assert len(on_disk) == 8
+    gm0 = GridMap(cells=np.zeros((6, 6), dtype=np.uint8), resolution=1.0, start=(0, 0), goal=(5, 5), name="s")
+    server, d = create_dashboard(gm0, port=free_port(), drafts_dir=tmp_path)
+    try:
+        wait_drawn(d)
+        options = tuple(d.map_dd.options)
+        assert {"map1", "map2"} <= set(options)
+        assert [o for o in options if o.startswith("movingai/")] == [f"movingai/{n}" for n in on_disk]
+        path = movingai_dir() / "den312d.map"
+        expected = io.load_map(path)
+        first = io.load_scen(str(path) + ".scen")[0]
+        assert (expected.start, expected.goal) == (first.start, first.goal)
+
+        d.map_dd.value = "movingai/den312d"  # choose in the dropdown ...
+        d.load_bundled_btn.value = True  # ... and click load (viser runs the click callbacks)
+        st = d.state
+        assert st.gm == expected and np.array_equal(st.gm.cells, expected.cells)
+        assert (st.gm.width, st.gm.height) == (65, 81)
+        assert st.source_path == path and is_bundled(st.source_path)
+        assert not d._default_save_path().resolve().is_relative_to(MAPS_DIR.resolve())
+        wait_drawn(d)
+        for name in ("astar", "improved"):
+            res = d.outcome.results[name]
+            assert res.found, name
+            cells = [tuple(int(v) for v in c) for c in res.raw_path]
+            assert cells[0] == first.start and cells[-1] == first.goal, name
+            assert all(not st.gm.planning_blocked()[y, x] for x, y in cells), name
+    finally:
+        d.close()
+        server.stop()

@@ -18,8 +18,9 @@ import planners.io.yaml_format as yaml_format
 from planners.grid import MAX_CELLS, Cell, DynamicObstacle, GridMap, MapError
 from planners.io import dumps_yaml, load_map, load_scen, loads_map, save_map, save_ros
 
+from .movingai_data import MOVINGAI, movingai_dir
+
 F, O, U, S = int(Cell.FREE), int(Cell.OBSTACLE), int(Cell.UNKNOWN), int(Cell.STEP)
-MOVINGAI = Path("/work/shared/data/movingai")
 
 TINY = """\
 name: tiny
@@ -349,7 +350,7 @@ def test_scen_parsing_against_hand_checked_lines():
         assert gm.cells[s.start[1], s.start[0]] == F and gm.cells[s.goal[1], s.goal[0]] == F
 
 
-@pytest.mark.parametrize("name", sorted(p.name for p in MOVINGAI.glob("*.map")))
+@pytest.mark.parametrize("name", sorted(p.name for p in movingai_dir().glob("*.map")))
 def test_every_real_movingai_map_loads(name):
     gm = load_map(MOVINGAI / name)
     first = load_scen(MOVINGAI / (name + ".scen"))[0]

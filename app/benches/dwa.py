@@ -16,15 +16,16 @@ import json
 import statistics
 import sys
 import time
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from app.paths import MAPS_DIR
+
 NAME = "dwa"
 HELP = "Time one DWA control step (vectorised vs a Python loop) and a whole map2 episode vs real time."
 
-MAP2 = Path(__file__).resolve().parents[2] / "maps" / "map2.yaml"
+MAP2 = MAPS_DIR / "map2.yaml"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

@@ -19,14 +19,13 @@ from pathlib import Path
 
 import numpy as np
 
+from app.paths import MAPS_DIR, MOVINGAI_DIR
 from planners.base import make_planner
 from planners.search_kernel import ensure_compiled
 
 NAME = "speed"
 HELP = "Median planning time of astar, dijkstra and improved vs pyastar2d on map1 and MovingAI maps."
 
-ROOT = Path(__file__).resolve().parents[2]
-MOVINGAI = ROOT.parent / "shared" / "data" / "movingai"
 MAPS = ("map1", "den312d", "64room_005", "random512-40-5")
 PLANNERS = (
     ("astar", {"heuristic": "octile", "corner": "nocut"}),
@@ -37,7 +36,7 @@ PLANNERS = (
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--problems", type=int, default=40, help="scen problems per MovingAI map (default 40)")
-    p.add_argument("--movingai", default=str(MOVINGAI), help="directory of the MovingAI maps")
+    p.add_argument("--movingai", default=str(MOVINGAI_DIR), help="directory of the MovingAI maps (default maps/movingai)")
     p.add_argument("--json", action="store_true")
 
 
@@ -45,7 +44,7 @@ def _problems(name: str, n: int, movingai: Path):
     from planners.io import load_map, load_movingai, load_scen
 
     if name == "map1":
-        gm = load_map(ROOT / "maps" / "map1.yaml")
+        gm = load_map(MAPS_DIR / "map1.yaml")
         return gm, [(gm.start, gm.goal)] * n
     path = movingai / f"{name}.map"
     gm = load_movingai(path)

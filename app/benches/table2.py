@@ -15,13 +15,13 @@ from pathlib import Path
 
 import numpy as np
 
+from app.paths import MAPS_DIR
 from planners.base import make_planner
 from planners.grid import random_map
 
 NAME = "table2"
 HELP = "Rebuild Table II (traditional vs improved A*) on the bundled maps and 100 random maps, with ablation."
 
-MAPS_DIR = Path(__file__).resolve().parents[2] / "maps"
 #: The paper's Table II (20 x 20 map): traditional, improved.
 PAPER = {"expanded": (202, 84), "length": (30.3848, 28.5241), "turns": (4, 2), "turn_deg": (180.0, 81.0578)}
 ROWS = (

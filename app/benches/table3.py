@@ -40,6 +40,7 @@ from typing import Any
 import numpy as np
 
 from app.errors import UserError
+from app.paths import MAPS_DIR, MOVINGAI_DIR
 from planners.base import make_planner, planner_names
 from planners.grid import GridMap
 from planners.kinds import is_stochastic, small_budget
@@ -47,9 +48,6 @@ from planners.kinds import is_stochastic, small_budget
 NAME = "table3"
 HELP = "Rebuild Table III (search time, path length) for every registered planner, then bundled and MovingAI maps."
 
-ROOT = Path(__file__).resolve().parents[2]
-MAPS_DIR = ROOT / "maps"
-MOVINGAI = ROOT.parent / "shared" / "data" / "movingai"
 TABLE3_MAP = "map1"
 #: The paper's Table III: planner (our registry name) -> (search time in s, path length in grid units).
 PAPER: dict[str, tuple[float, float]] = {
@@ -97,7 +95,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--planners", nargs="*", help=f"planners (default: every registered; {REFERENCE} always added)"
     )
     p.add_argument("--maps", nargs="*", help="bundled map files (default: every maps/*.yaml)")
-    p.add_argument("--movingai", default=str(MOVINGAI), help="directory of the MovingAI maps")
+    p.add_argument("--movingai", default=str(MOVINGAI_DIR), help="directory of the MovingAI maps (default maps/movingai)")
     p.add_argument(
         "--movingai-maps",
         nargs="*",

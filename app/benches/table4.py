@@ -28,6 +28,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
+from app.paths import MAPS_DIR
 from planners.params import parse_assignments
 
 NAME = "table4"
@@ -40,7 +41,6 @@ LOCALS = ("dwa", "improved-dwa")
 #: Table IV of the paper: trajectory length in grid units.
 PAPER = {"map1": (28.9792, 28.0476), "map2": (44.1697, 42.6296), "map3": (44.4365, 42.8380)}
 PAPER_REDUCTION = {"map1": 3.2, "map2": 3.5, "map3": 3.6}
-MAPS_DIR = Path(__file__).resolve().parents[2] / "maps"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

@@ -20,10 +20,12 @@ from pathlib import Path
 
 import numpy as np
 
+from app.paths import MAPS_DIR, MOVINGAI_DIR
+
 NAME = "ui"
 HELP = "Dashboard latency: edit-to-paths-redrawn on map2 and a 256x256 map; 60 s of 30 fps playback."
 
-BOSTON = Path("/work/shared/data/movingai/Boston_0_256.map")
+BOSTON = MOVINGAI_DIR / "Boston_0_256.map"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -126,7 +128,6 @@ def playback(gm, seconds: float) -> dict[str, float]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from app.dashboard.state import MAPS_DIR
     from planners import io
 
     rows = []

@@ -60,7 +60,7 @@ def check_port_free(host: str, port: int) -> None:
 
 
 def default_map_path() -> Path | None:
-    from app.dashboard.state import MAPS_DIR
+    from app.paths import MAPS_DIR
 
     p = MAPS_DIR / "map1.yaml"
     return p if p.exists() else None

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 import viser
 
-from .state import REPO_ROOT
+from app.paths import REPO_ROOT
 
 URDF_PATH = REPO_ROOT / "assets" / "trenchnav_robot.urdf"
 

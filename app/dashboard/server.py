@@ -225,12 +225,19 @@ class Dashboard:
             st.new_dynamic_obstacle()
             notify(ev.client, Outcome(True, "waypoint clicks now start a new dynamic obstacle"))
 
-        names = list(bundled_maps())
-        initial = st.gm.name if st.gm.name in names else (names[0] if names else "")
+        bundled = bundled_maps()  # maps/*.yaml, then the MovingAI benchmark maps as "movingai/<name>"
+        names = list(bundled)
+        src = st.source_path.resolve() if st.source_path is not None else None
+        by_src = [n for n, p in bundled.items() if src is not None and p.resolve() == src]
+        initial = by_src[0] if by_src else st.gm.name if st.gm.name in names else (names[0] if names else "")
         self.map_dd = gui.add_dropdown(
-            "Bundled map", tuple(names) or ("(none)",), initial_value=initial or "(none)"
+            "Bundled map",
+            tuple(names) or ("(none)",),
+            initial_value=initial or "(none)",
+            hint="The maps in maps/ and the MovingAI benchmark maps in maps/movingai/ (start and goal: the "
+            "first problem of the map's .scen file).",
         )
-        load = gui.add_button("Load bundled map")
+        load = self.load_bundled_btn = gui.add_button("Load bundled map")
 
         @load.on_click
         @_guard

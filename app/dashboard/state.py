@@ -24,13 +24,12 @@ from typing import Any
 
 import yaml
 
+# The bundled maps: maps/*.yaml and the MovingAI benchmark maps (app/paths.py); they are never overwritten
+# without an explicit confirmation. Looked up here at call time, so a test can point them elsewhere.
+from app.paths import MAPS_DIR, MOVINGAI_DIR
 from planners.grid import Cell, DynamicObstacle, GridMap, MapError, random_map
 from planners.io import write_atomic
 from planners.params import ParamError, as_dict, param, with_overrides
-
-REPO_ROOT = Path(__file__).resolve().parents[2]
-#: The bundled maps; they are never overwritten without an explicit confirmation.
-MAPS_DIR = REPO_ROOT / "maps"
 
 
 @dataclass(frozen=True)
@@ -168,16 +167,19 @@ def atomic_write(path: Path, data: str | bytes) -> None:
 
 
 def is_bundled(path: Path) -> bool:
-    try:
-        Path(path).resolve().relative_to(MAPS_DIR.resolve())
-    except ValueError:
-        return False
-    return True
+    """True for a path inside maps/ or the MovingAI data directory."""
+    p = Path(path).resolve()
+    return any(p.is_relative_to(d.resolve()) for d in (MAPS_DIR, MOVINGAI_DIR))
 
 
 def bundled_maps() -> dict[str, Path]:
-    """Bundled map name (file stem) -> path."""
-    return {p.stem: p for p in sorted(MAPS_DIR.glob("*.yaml")) if not p.name.startswith(".")}
+    """Bundled map name -> path: the YAML maps by file stem ("map1"), then the MovingAI benchmark maps as
+    "movingai/<stem>" ("movingai/den201d"; loaded with their .scen file's first problem as start and goal)."""
+    out = {p.stem: p for p in sorted(MAPS_DIR.glob("*.yaml")) if not p.name.startswith(".")}
+    out.update(
+        {f"movingai/{p.stem}": p for p in sorted(MOVINGAI_DIR.glob("*.map")) if not p.name.startswith(".")}
+    )
+    return out
 
 
 def default_drafts_dir() -> Path:

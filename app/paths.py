@@ -1,0 +1,28 @@
+"""Where the project's data lives: the one definition, relative to this package (never a machine path).
+
+- `REPO_ROOT`: the checkout (the directory holding `app/`, `planners/`, `maps/`).
+- `MAPS_DIR`: the bundled maps (`maps/`).
+- `MOVINGAI_DIR`: the MovingAI benchmark maps and scenarios, `maps/movingai/` in the repository, or
+  ``$TRENCHNAV_MOVINGAI`` when that is set (read at import).
+- `movingai_dir()`: `MOVINGAI_DIR`, or a FileNotFoundError naming the path and the variable when it is missing.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+MAPS_DIR = REPO_ROOT / "maps"
+MOVINGAI_ENV = "TRENCHNAV_MOVINGAI"
+MOVINGAI_DIR = Path(os.environ[MOVINGAI_ENV]) if os.environ.get(MOVINGAI_ENV) else MAPS_DIR / "movingai"
+
+
+def movingai_dir() -> Path:
+    """The MovingAI data directory; missing data is an error, never a skip."""
+    if not MOVINGAI_DIR.is_dir():
+        raise FileNotFoundError(
+            f"MovingAI data not found at {MOVINGAI_DIR} (the repository's maps/movingai/, "
+            f"or ${MOVINGAI_ENV} when set): restore maps/movingai/ from git or point {MOVINGAI_ENV} at it"
+        )
+    return MOVINGAI_DIR
