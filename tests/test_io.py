@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 from pathlib import Path
 
 import numpy as np
@@ -487,3 +488,18 @@ def test_ros_oversized_image_rejected_from_header(tmp_path):
     Image.new("L", (4097, 4096), 254).save(tmp_path / "big.png")  # one column over MAX_CELLS
     p = write(tmp_path, "big.yaml", ros_yaml("big.png"))
     expect_error(lambda: load_map(p), source=str(p), line=1, field="image", contains=f"limit of {MAX_CELLS}")
+
+
+def test_maps_readme_lists_every_movingai_map_with_its_size_and_problem_count():
+    # maps/README.md's table against the files themselves (their headers and .scen files)
+    text = (Path(__file__).resolve().parents[1] / "maps" / "README.md").read_text()
+    rows = {
+        m[1]: (int(m[2]), int(m[3]), int(m[4]))
+        for m in re.finditer(r"^\| `([\w-]+\.map)` \| (\d+) × (\d+) \| (\d+) \|", text, re.M)
+    }
+    on_disk = sorted(p.name for p in movingai_dir().glob("*.map"))
+    assert sorted(rows) == on_disk and len(on_disk) == 8
+    for name, (w, h, n) in rows.items():
+        gm = load_map(MOVINGAI / name)
+        assert (gm.width, gm.height) == (w, h), name
+        assert len(load_scen(MOVINGAI / (name + ".scen"))) == n, name
