@@ -21,8 +21,34 @@ DATA_SUFFIXES = (".map", ".scen")
 
 #: Root directories whose paths belong to one machine (a home, a work tree, a scratch or mount point),
 #: and the standard system roots (whose paths are hits too unless allowlisted below).
-MACHINE_ROOTS = ("work", "root", "home", "Users", "opt", "mnt", "media", "srv", "Volumes", "private", "scratch")
-SYSTEM_ROOTS = ("tmp", "var", "usr", "etc", "dev", "proc", "sys", "run", "bin", "sbin", "lib", "lib64", "boot")
+MACHINE_ROOTS = (
+    "work",
+    "root",
+    "home",
+    "Users",
+    "opt",
+    "mnt",
+    "media",
+    "srv",
+    "Volumes",
+    "private",
+    "scratch",
+)
+SYSTEM_ROOTS = (
+    "tmp",
+    "var",
+    "usr",
+    "etc",
+    "dev",
+    "proc",
+    "sys",
+    "run",
+    "bin",
+    "sbin",
+    "lib",
+    "lib64",
+    "boot",
+)
 
 #: Standard locations that are the same on every machine of their kind, each with the reason it may appear.
 ALLOWED_EXACT: dict[str, str] = {
@@ -56,7 +82,9 @@ def tracked_text_files() -> list[Path]:
     files = []
     for name in filter(None, out.split("\0")):
         p = ROOT / name
-        if p.suffix.lower() in BINARY_SUFFIXES or (name.startswith("maps/movingai/") and p.suffix in DATA_SUFFIXES):
+        if p.suffix.lower() in BINARY_SUFFIXES or (
+            name.startswith("maps/movingai/") and p.suffix in DATA_SUFFIXES
+        ):
             continue
         if not p.is_file():  # deleted in the work tree but not yet in the index
             continue

@@ -95,7 +95,9 @@ def _run_child(copy: Path, report: Path, args: list[str], env: dict[str, str]) -
     out = proc.stdout + proc.stderr
     assert report.exists(), f"the child wrote no report (exit {proc.returncode}):\n{out[-4000:]}"
     rep = json.loads(report.read_text())
-    assert proc.returncode == rep["rc"] == 0, f"pytest {' '.join(args)} in the copy: exit {proc.returncode}\n{out[-4000:]}"
+    assert proc.returncode == rep["rc"] == 0, (
+        f"pytest {' '.join(args)} in the copy: exit {proc.returncode}\n{out[-4000:]}"
+    )
     return rep, out
 
 
@@ -110,18 +112,29 @@ def test_a_copy_of_the_tracked_files_collects_and_runs_a_movingai_test_with_noth
     assert not (copy.parent / "shared").exists()
     home = tmp_path / "home"  # no user configuration or caches from this machine (matplotlib, numba, ...)
     home.mkdir()
-    drop = ("TRENCHNAV_MOVINGAI", "PYTHONPATH", "PYTHONHOME", "PYTEST_ADDOPTS", "PYTEST_PLUGINS", "NUMBA_CACHE_DIR")
+    drop = (
+        "TRENCHNAV_MOVINGAI",
+        "PYTHONPATH",
+        "PYTHONHOME",
+        "PYTEST_ADDOPTS",
+        "PYTEST_PLUGINS",
+        "NUMBA_CACHE_DIR",
+    )
     env = {k: v for k, v in os.environ.items() if k not in drop and not k.startswith("XDG_")}
     env["HOME"] = str(home)
 
     # (a) the whole suite collects
-    rep_a, out_a = _run_child(copy, tmp_path / "collect.json", ["--collect-only", "-q", "-p", "no:cacheprovider"], env)
+    rep_a, out_a = _run_child(
+        copy, tmp_path / "collect.json", ["--collect-only", "-q", "-p", "no:cacheprovider"], env
+    )
     collected = {line.split("::", 1)[0] for line in out_a.splitlines() if "::" in line}
     test_files = {p.relative_to(copy).as_posix() for p in (copy / "tests").rglob("test_*.py")}
     assert test_files and test_files <= collected, f"not collected: {sorted(test_files - collected)}"
 
     # (b) a real MovingAI test: .map + .scen from the copy, A* against the published optima
-    rep_b, out_b = _run_child(copy, tmp_path / "run.json", [MOVINGAI_TEST, "-q", "-p", "no:cacheprovider"], env)
+    rep_b, out_b = _run_child(
+        copy, tmp_path / "run.json", [MOVINGAI_TEST, "-q", "-p", "no:cacheprovider"], env
+    )
     assert "1 passed" in out_b, out_b[-2000:]
     opened_scen = [p for p in rep_b["seen"] if p.endswith("den201d.map.scen")]
     assert opened_scen and all(_under(p, [str(copy)]) for p in opened_scen), opened_scen

@@ -36,7 +36,9 @@ PLANNERS = (
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--problems", type=int, default=40, help="scen problems per MovingAI map (default 40)")
-    p.add_argument("--movingai", default=str(MOVINGAI_DIR), help="directory of the MovingAI maps (default maps/movingai)")
+    p.add_argument(
+        "--movingai", default=str(MOVINGAI_DIR), help="directory of the MovingAI maps (default maps/movingai)"
+    )
     p.add_argument("--json", action="store_true")
 
 

@@ -95,7 +95,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--planners", nargs="*", help=f"planners (default: every registered; {REFERENCE} always added)"
     )
     p.add_argument("--maps", nargs="*", help="bundled map files (default: every maps/*.yaml)")
-    p.add_argument("--movingai", default=str(MOVINGAI_DIR), help="directory of the MovingAI maps (default maps/movingai)")
+    p.add_argument(
+        "--movingai", default=str(MOVINGAI_DIR), help="directory of the MovingAI maps (default maps/movingai)"
+    )
     p.add_argument(
         "--movingai-maps",
         nargs="*",
