@@ -309,3 +309,28 @@ def test_a_bundled_map_with_steps_and_its_crossings_play_from_the_planning_view(
     )
     assert cr.data["strategy"] == first.strategy
     live.shot(page, "crossing-from-planning")
+
+
+def test_a_movingai_benchmark_map_loads_from_the_bundled_map_list(live, browser):
+    # After the junction_step test (it replaces the module's map too): choose a MovingAI map in the Bundled
+    # map dropdown, click load; the dashboard shows exactly planners.io's reading of the file and both paths.
+    from planners import io
+
+    from ..movingai_data import movingai_dir
+
+    page, _ = live.shared(browser)
+    st = live.dash.state
+    expected = io.load_map(movingai_dir() / "den312d.map")
+    open_tab(page, "Map")
+    widget(page, "Bundled map").click()
+    page.get_by_role("option", name="movingai/den312d", exact=True).click()
+    page.get_by_text("Load bundled map", exact=True).click()
+    live.wait_for(lambda: st.gm == expected, what="movingai/den312d to load")
+    live.idle()
+    res = live.dash.outcome.results
+    assert res["astar"].found and res["improved"].found
+    assert (
+        tuple(res["astar"].raw_path[0]) == expected.start
+        and tuple(res["astar"].raw_path[-1]) == expected.goal
+    )
+    live.shot(page, "movingai-den312d")
