@@ -9,12 +9,12 @@ import dataclasses
 import json
 import time
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from app.cli import main as cli_main
+from app.paths import MAPS_DIR
 from planners import base
 from planners.base import PlanResult, make_planner
 from planners.io import load_map
@@ -22,8 +22,7 @@ from planners.params import param
 
 from .movingai_data import movingai_dir
 
-ROOT = Path(__file__).resolve().parents[1]
-MAP1, MAP2 = ROOT / "maps" / "map1.yaml", ROOT / "maps" / "map2.yaml"
+MAP1, MAP2 = MAPS_DIR / "map1.yaml", MAPS_DIR / "map2.yaml"
 
 
 @dataclass(frozen=True)

@@ -16,6 +16,7 @@ from hypothesis import strategies as st
 from PIL import Image
 
 import planners.io.yaml_format as yaml_format
+from app.paths import MAPS_DIR
 from planners.grid import MAX_CELLS, Cell, DynamicObstacle, GridMap, MapError
 from planners.io import dumps_yaml, load_map, load_scen, loads_map, save_map, save_ros
 
@@ -492,7 +493,7 @@ def test_ros_oversized_image_rejected_from_header(tmp_path):
 
 def test_maps_readme_lists_every_movingai_map_with_its_size_and_problem_count():
     # maps/README.md's table against the files themselves (their headers and .scen files)
-    text = (Path(__file__).resolve().parents[1] / "maps" / "README.md").read_text()
+    text = (MAPS_DIR / "README.md").read_text()
     rows = {
         m[1]: (int(m[2]), int(m[3]), int(m[4]))
         for m in re.finditer(r"^\| `([\w-]+\.map)` \| (\d+) × (\d+) \| (\d+) \|", text, re.M)

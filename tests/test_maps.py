@@ -6,17 +6,17 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy import ndimage
 
+from app.paths import MAPS_DIR
 from planners.grid import Cell, GridMap
 from planners.io import dumps_yaml, load_map, loads_map
 from tests.oracles import dijkstra_oracle
 
-MAPS = Path(__file__).resolve().parent.parent / "maps"
+MAPS = MAPS_DIR
 ALL = ["map1", "map2", "map3", "trench_narrow", "junction_step"]
 H_MAX = 0.30  # the paper's robot: the highest step it can cross (section 2.4)
 

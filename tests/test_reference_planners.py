@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from app.cli import main as cli_main
+from app.paths import MAPS_DIR
 from planners.base import make_planner, planner_names
 from planners.geometry import los_exact
 from planners.grid import Cell, GridMap, MapError, random_map
@@ -318,7 +319,7 @@ def test_passable_steps_are_free_for_the_reference_planners():
 
 def test_registered_and_planned_by_the_cli(capsys):
     assert set(NEW) <= set(planner_names())
-    for path in ("maps/map1.yaml", str(movingai_dir() / "den312d.map")):
+    for path in (str(MAPS_DIR / "map1.yaml"), str(movingai_dir() / "den312d.map")):
         for name in NEW:
             assert cli_main(["plan", path, "--planner", name, "--json"]) == 0
             out = json.loads(capsys.readouterr().out)

@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 
+from app.paths import MAPS_DIR
 from planners.base import make_planner, planner_names
 from planners.geometry import los_exact
 from planners.geometry import polyline_cells as traversed_cells
@@ -20,7 +21,7 @@ from planners.stochastic_common import DIRS, STOCHASTIC_PLANNERS, move_table
 
 from .oracles import _seg_ok, any_angle_optimum, dijkstra_oracle, grid_from_rows
 
-MAP1 = "maps/map1.yaml"
+MAP1 = MAPS_DIR / "map1.yaml"
 
 #: small budgets for the tests (the defaults are sized for map1 in ~0.1 s each)
 SMALL = {
