@@ -69,8 +69,9 @@ _NAME = r"[^\s\"'`()\[\]{}<>,;|*]"  # a path component's character
 # Bare roots ("/tmp", "/tmp/" as a .gitignore pattern anchored at the repository root) name no file.
 _ROOTS = "|".join(re.escape(r) for r in (*MACHINE_ROOTS, *SYSTEM_ROOTS))
 ABSOLUTE = re.compile(rf"(?<![\w.~-]){_SEP}(?:{_ROOTS}){_SEP}{_NAME}+")
-# A Windows drive path: "C:" then a backslash or slash and a name, the letter not part of a word.
-DRIVE = re.compile(r"(?<![\w])[A-Za-z]:(?:\\\\?|" + _SEP + r")[A-Za-z0-9_.$~-]+")
+# A Windows drive path: "C:" then a backslash (or two, escaped) or a slash and a name of two or more
+# characters, the letter not part of a word (so "except E as e:\n" in a string is not one).
+DRIVE = re.compile(r"(?<![\w])[A-Za-z]:(?:\\\\?|" + _SEP + r")[A-Za-z0-9_.$~-]{2,}")
 # Reading the shared data directory beside the checkout: its relative path and its data folder.
 SHARED = (".." + _SEP + "shared", "shared" + _SEP + "data")
 
@@ -139,6 +140,7 @@ def test_the_patterns_find_machine_paths_and_pass_relative_paths_urls_and_the_al
         f"{s}tmp{s}",  # .gitignore: the repository's own tmp/ folder
         "~/.local/state/trenchnav and $XDG_STATE_HOME/trenchnav",
         "a ratio 3:1 and http://127.0.0.1:8080/",
+        "code = 'except OSError as e:" + "\\" + "n    print(e)'",  # a newline escape in a string
     ]
     for line in good:
         assert not machine_path_hits([line]), (line, machine_path_hits([line]))
