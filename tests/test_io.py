@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 from pathlib import Path
 
 import numpy as np
@@ -15,11 +16,13 @@ from hypothesis import strategies as st
 from PIL import Image
 
 import planners.io.yaml_format as yaml_format
+from app.paths import MAPS_DIR
 from planners.grid import MAX_CELLS, Cell, DynamicObstacle, GridMap, MapError
 from planners.io import dumps_yaml, load_map, load_scen, loads_map, save_map, save_ros
 
+from .movingai_data import MOVINGAI, movingai_dir
+
 F, O, U, S = int(Cell.FREE), int(Cell.OBSTACLE), int(Cell.UNKNOWN), int(Cell.STEP)
-MOVINGAI = Path("/work/shared/data/movingai")
 
 TINY = """\
 name: tiny
@@ -349,7 +352,7 @@ def test_scen_parsing_against_hand_checked_lines():
         assert gm.cells[s.start[1], s.start[0]] == F and gm.cells[s.goal[1], s.goal[0]] == F
 
 
-@pytest.mark.parametrize("name", sorted(p.name for p in MOVINGAI.glob("*.map")))
+@pytest.mark.parametrize("name", sorted(p.name for p in movingai_dir().glob("*.map")))
 def test_every_real_movingai_map_loads(name):
     gm = load_map(MOVINGAI / name)
     first = load_scen(MOVINGAI / (name + ".scen"))[0]
@@ -486,3 +489,18 @@ def test_ros_oversized_image_rejected_from_header(tmp_path):
     Image.new("L", (4097, 4096), 254).save(tmp_path / "big.png")  # one column over MAX_CELLS
     p = write(tmp_path, "big.yaml", ros_yaml("big.png"))
     expect_error(lambda: load_map(p), source=str(p), line=1, field="image", contains=f"limit of {MAX_CELLS}")
+
+
+def test_maps_readme_lists_every_movingai_map_with_its_size_and_problem_count():
+    # maps/README.md's table against the files themselves (their headers and .scen files)
+    text = (MAPS_DIR / "README.md").read_text()
+    rows = {
+        m[1]: (int(m[2]), int(m[3]), int(m[4]))
+        for m in re.finditer(r"^\| `([\w-]+\.map)` \| (\d+) × (\d+) \| (\d+) \|", text, re.M)
+    }
+    on_disk = sorted(p.name for p in movingai_dir().glob("*.map"))
+    assert sorted(rows) == on_disk and len(on_disk) == 8
+    for name, (w, h, n) in rows.items():
+        gm = load_map(MOVINGAI / name)
+        assert (gm.width, gm.height) == (w, h), name
+        assert len(load_scen(MOVINGAI / (name + ".scen"))) == n, name
