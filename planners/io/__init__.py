@@ -22,7 +22,7 @@ from pathlib import Path
 from planners.grid import GridMap, MapError
 
 from . import movingai, ros, yaml_format
-from ._common import MAX_FILE_BYTES, YamlDoc, read_limited, write_atomic
+from ._common import MAX_FILE_BYTES, YamlDoc, read_limited, remove_stale_temps, write_atomic
 from .movingai import Scenario, load_movingai, load_scen
 from .ros import save_ros
 
@@ -34,6 +34,7 @@ __all__ = [
     "load_movingai",
     "load_scen",
     "loads_map",
+    "remove_stale_temps",
     "save_map",
     "save_ros",
     "write_atomic",

@@ -7,9 +7,13 @@ Every reader raises `planners.grid.MapError` naming the source, the 1-based line
 from __future__ import annotations
 
 import contextlib
+import errno
 import math
 import os
-import tempfile
+import re
+import secrets
+import stat
+import time
 from pathlib import Path
 from typing import Any
 
@@ -157,16 +161,30 @@ def yaml_str(s: str) -> str:
     return yaml.safe_dump(s, allow_unicode=True, default_style='"', width=1 << 30).rstrip("\n")
 
 
+#: The temporary files `write_atomic` makes: ``.NAME.XXXXXXXX.tmp`` beside the target (8 random characters).
+#: A process killed between writing and renaming leaves one behind; `remove_stale_temps` cleans them up.
+TEMP_PATTERN = re.compile(r"^\..+\.[a-z0-9_]{8}\.tmp$")
+
+
 def write_atomic(path: str | os.PathLike, data: bytes | str) -> None:
     """Write `data` to `path` atomically: a temporary file in the same directory, fsync, then os.replace.
 
-    A failure at any point leaves the previous file untouched and no temporary file behind."""
+    A failure at any point leaves the previous file untouched and no temporary file behind. The new file
+    keeps the permission bits of the regular file it replaces; a new file gets 0666 minus the umask (as
+    `open` would make it, so usually 0644), not the 0600 of `tempfile.mkstemp`."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     if isinstance(data, str):
         data = data.encode("utf-8")
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
+        old = os.lstat(path)
+        keep_mode = stat.S_IMODE(old.st_mode) if stat.S_ISREG(old.st_mode) else None
+    except FileNotFoundError:
+        keep_mode = None
+    fd, tmp = _open_temp(path)
+    try:
+        if keep_mode is not None:
+            os.fchmod(fd, keep_mode)
         with os.fdopen(fd, "wb") as f:
             f.write(data)
             f.flush()
@@ -176,6 +194,43 @@ def write_atomic(path: str | os.PathLike, data: bytes | str) -> None:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+def _open_temp(path: Path) -> tuple[int, str]:
+    """Create ``.NAME.XXXXXXXX.tmp`` beside `path` exclusively, mode 0666 minus the umask."""
+    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0)
+    for _ in range(100):
+        tmp = str(path.parent / f".{path.name}.{secrets.token_hex(4)}.tmp")
+        try:
+            return os.open(tmp, flags, 0o666), tmp
+        except FileExistsError:
+            continue
+    raise FileExistsError(errno.EEXIST, "no free temporary file name", str(path.parent))
+
+
+def remove_stale_temps(directory: str | os.PathLike, older_than_s: float) -> list[Path]:
+    """Delete `write_atomic`'s leftover temporary files in `directory` (not below it) that are older than
+    `older_than_s` seconds. Only regular files whose name matches `TEMP_PATTERN` are touched; symbolic links
+    are never followed or removed. Returns the removed paths."""
+    removed: list[Path] = []
+    now = time.time()
+    try:
+        entries = list(os.scandir(directory))
+    except OSError:
+        return removed
+    for e in entries:
+        if not TEMP_PATTERN.match(e.name):
+            continue
+        try:
+            if not e.is_file(follow_symlinks=False):
+                continue
+            if now - e.stat(follow_symlinks=False).st_mtime < older_than_s:
+                continue
+            os.unlink(e.path)
+        except OSError:
+            continue
+        removed.append(Path(e.path))
+    return removed
 
 
 def first_last_free(cells: np.ndarray, source: str) -> tuple[tuple[int, int], tuple[int, int]]:
