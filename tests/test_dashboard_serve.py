@@ -3,6 +3,7 @@ port is an error (viser would drift to the next port); another host warns that t
 
 from __future__ import annotations
 
+import os
 import shutil
 import signal
 import socket
@@ -24,6 +25,11 @@ def trenchnav() -> list[str]:
     return [exe]
 
 
+def _env(tmp_path: Path) -> dict[str, str]:
+    """The environment of a served command: its default workspace folder under tmp_path, not in $HOME."""
+    return {**os.environ, "XDG_DATA_HOME": str(tmp_path / "data")}
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -41,6 +47,7 @@ def test_a_taken_port_is_an_error_not_a_silent_move(tmp_path):
             text=True,
             timeout=120,
             cwd=REPO,
+            env=_env(tmp_path),
         )
     assert p.returncode == 2
     assert f"port {port}" in p.stderr and "already in use" in p.stderr
@@ -56,8 +63,25 @@ def test_a_bad_map_is_a_one_line_error(tmp_path):
         text=True,
         timeout=120,
         cwd=REPO,
+        env=_env(tmp_path),
     )
     assert p.returncode == 2 and "bad.yaml" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_a_workspace_that_is_a_file_is_a_one_line_error(tmp_path):
+    f = tmp_path / "not-a-folder"
+    f.write_text("x")
+    p = subprocess.run(
+        [*trenchnav(), "serve", "--workspace", str(f), "--port", str(free_port()), "--drafts", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=REPO,
+        env=_env(tmp_path),
+    )
+    assert p.returncode == 2 and "--workspace" in p.stderr and "not-a-folder" in p.stderr
+    assert len(p.stderr.strip().splitlines()) == 1 and "Traceback" not in p.stderr
+    assert f.read_text() == "x"
 
 
 def _start(args: list[str], tmp_path: Path) -> tuple[subprocess.Popen, str]:
@@ -67,6 +91,7 @@ def _start(args: list[str], tmp_path: Path) -> tuple[subprocess.Popen, str]:
         stderr=subprocess.PIPE,
         text=True,
         cwd=REPO,
+        env=_env(tmp_path),
     )
     url = ""
     end = time.monotonic() + 120
@@ -102,6 +127,8 @@ def test_serve_prints_its_url_and_serves_the_page_on_localhost(tmp_path):
         with socket.socket() as probe, pytest.raises(ConnectionRefusedError):
             probe.settimeout(5)
             probe.connect(("127.0.0.2", port))
+        # The default workspace folder ($XDG_DATA_HOME/trenchnav) is created on start.
+        assert (tmp_path / "data" / "trenchnav").is_dir()
     finally:
         err = _stop(proc)
     assert "no authentication" not in err

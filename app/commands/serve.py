@@ -32,6 +32,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="directory of the autosaved draft (default $XDG_STATE_HOME/trenchnav)",
     )
     p.add_argument(
+        "--workspace",
+        type=Path,
+        default=None,
+        help="the one folder the page's 'Save as' writes into, created if missing "
+        "(default $XDG_DATA_HOME/trenchnav or ~/.local/share/trenchnav)",
+    )
+    p.add_argument(
         "--set",
         dest="sets",
         action="append",
@@ -80,7 +87,12 @@ def warm_up() -> None:
 
 def run(args: argparse.Namespace) -> int:
     from app.dashboard.server import create_dashboard
-    from app.dashboard.state import DashboardConfig, default_drafts_dir
+    from app.dashboard.state import (
+        DashboardConfig,
+        default_drafts_dir,
+        default_workspace_dir,
+        prepare_workspace,
+    )
     from planners import io
 
     config = with_overrides(DashboardConfig(), parse_assignments(args.sets))
@@ -95,6 +107,15 @@ def run(args: argparse.Namespace) -> int:
             "can reach this address can edit the map and files it saves",
             file=sys.stderr,
         )
+    try:
+        workspace = prepare_workspace(args.workspace or default_workspace_dir())
+    except OSError as e:
+        from app.errors import UserError
+
+        raise UserError(
+            f"--workspace: cannot use {args.workspace or default_workspace_dir()} as the workspace folder: "
+            f"{e.strerror or e}"
+        ) from None
     check_port_free(args.host, args.port)
     threading.Thread(target=warm_up, name="jit-warm-up", daemon=True).start()
     server, dash = create_dashboard(
@@ -104,6 +125,7 @@ def run(args: argparse.Namespace) -> int:
         config=config,
         drafts_dir=args.drafts or default_drafts_dir(),
         source_path=Path(path) if path else None,
+        workspace=workspace,
     )
     if args.port and server.get_port() != args.port:  # lost a race for the port
         server.stop()

@@ -4,7 +4,8 @@ Layout: a tab group in the control panel (Map, Planning, Parameters, Playback, C
 in metres with the map on the ground plane z = 0. Every GUI callback makes exactly one call on `AppState`
 and shows its `Outcome` message as a notification to the client that acted; views redraw from the state
 when it tells them something changed. GUI widgets and the scene are server-wide, so every browser tab sees
-the same map, results and widget values.
+the same map, results and widget values -- except the "Save as" field, which each tab has for itself
+(a save writes the file name typed in the tab that clicked *Save YAML*).
 
 The map is drawn as ONE batched mesh (one quad instance per cell, coloured per kind), so a 256x256 map is a
 single scene node whose colours are updated in place on an edit.
@@ -13,6 +14,7 @@ single scene node whose colours are updated in place on an edit.
 from __future__ import annotations
 
 import contextlib
+import html
 import itertools
 import sys
 import threading
@@ -40,7 +42,17 @@ from .planning import (
     status_lines,
     table_html,
 )
-from .state import TOOL_LABELS, AppState, Outcome, Tool, bundled_maps, is_bundled
+from .state import (
+    TOOL_LABELS,
+    AppState,
+    Outcome,
+    Tool,
+    bundled_maps,
+    default_save_name,
+    draft_key,
+    prepare_workspace,
+    save_file_name,
+)
 
 #: Colours of the planners' paths (RGB); the raw path is drawn in a lighter shade of the same colour.
 PATH_COLOURS: dict[str, tuple[int, int, int]] = {
@@ -98,6 +110,18 @@ def _guard(fn: Callable[..., Any]) -> Callable[..., Any]:
     return wrapped
 
 
+def _guard_client(fn: Callable[[Any], Any]) -> Callable[[Any], None]:
+    """`_guard` for a connect callback (its argument is the client, not an event)."""
+
+    def wrapped(client: Any) -> None:
+        try:
+            fn(client)
+        except Exception:
+            traceback.print_exc(file=sys.stderr)
+
+    return wrapped
+
+
 class Dashboard:
     """Builds the GUI and the scene on `server` for `state`, and keeps them in sync with it."""
 
@@ -114,6 +138,7 @@ class Dashboard:
         self._extra: list[str] = []
         self._path_nodes: dict[str, list[Any]] = {}
         self._param_widgets: dict[tuple[str, str], Any] = {}
+        self._save_fields: dict[int, Any] = {}  # client id -> that tab's own "Save as" field
         try:
             from planners.base import planner_names
 
@@ -143,6 +168,8 @@ class Dashboard:
         self._redraw_map()
         self._redraw_paths()
         state.subscribe(self._on_state_change)
+        server.on_client_connect(_guard_client(self._add_save_field))
+        server.on_client_disconnect(lambda c: self._save_fields.pop(c.client_id, None))
         self._request_plan()
 
     # ------------------------------------------------------------------------------------- GUI
@@ -264,7 +291,7 @@ class Dashboard:
         def _(ev: viser.GuiEvent) -> None:
             notify(ev.client, st.clear())
 
-        with gui.add_folder("Files", expand_by_default=True):
+        with gui.add_folder("Files", expand_by_default=True) as self.files_folder:
             up = gui.add_upload_button(
                 "Upload map",
                 icon=viser.Icon.UPLOAD,
@@ -282,17 +309,20 @@ class Dashboard:
                     title="Upload failed" if not out.ok else "",
                 )
 
-            self.save_path = gui.add_text("Save as", str(self._default_save_path()))
-            save = gui.add_button("Save YAML", icon=viser.Icon.DEVICE_FLOPPY)
+            # Each tab's own "Save as" field goes here, between the upload and the save buttons
+            # (`_add_save_field`, on connect): a server-wide field would be shared by every tab.
+            self._save_field_order = up.order + 0.5
+            save = gui.add_button(
+                "Save YAML",
+                icon=viser.Icon.DEVICE_FLOPPY,
+                hint="Save as the file typed in 'Save as', in the workspace folder"
+                + (f" {st.workspace}" if st.workspace else " (this server has none)"),
+            )
 
             @save.on_click
             @_guard
             def _(ev: viser.GuiEvent) -> None:
-                out = st.save(Path(self.save_path.value).expanduser())
-                if out.needs_confirm and ev.client is not None:
-                    self._confirm_overwrite(ev.client, Path(self.save_path.value).expanduser())
-                else:
-                    notify(ev.client, out)
+                self.save_as(ev.client)
 
             dl = gui.add_button("Download YAML", icon=viser.Icon.DOWNLOAD)
 
@@ -304,22 +334,47 @@ class Dashboard:
                         f"{st.gm.name or 'map'}.yaml", st.export_yaml().encode(), save_immediately=True
                     )
 
-    def _default_save_path(self) -> Path:
-        src = self.state.source_path
-        if src is not None and not is_bundled(src):
-            return src
-        return Path.cwd() / f"{self.state.gm.name or 'map'}.yaml"
+    def _default_save_name(self) -> str:
+        st = self.state
+        return default_save_name(st.gm, st.source_path, st.workspace)
 
-    def _confirm_overwrite(self, client: viser.ClientHandle, path: Path) -> None:
-        with client.gui.add_modal("Overwrite a bundled map?") as modal:
-            client.gui.add_markdown(f"`{path.name}` is one of the bundled maps. Overwrite it?")
+    def _add_save_field(self, client: viser.ClientHandle) -> None:
+        """Give a newly connected tab its own "Save as" field inside the shared Files folder."""
+        with self.files_folder:
+            field = client.gui.add_text(
+                "Save as",
+                self._default_save_name(),
+                hint="A file name (NAME.yaml) in the workspace folder, not a path. Download YAML puts the "
+                "map anywhere else.",
+                order=self._save_field_order,
+            )
+        self._save_fields[client.client_id] = field
+
+    def save_as(self, client: viser.ClientHandle | None) -> Outcome:
+        """Save to the file name in `client`'s own "Save as" field; asks `client` to confirm an overwrite."""
+        field = self._save_fields.get(getattr(client, "client_id", None))
+        if field is None:
+            out = Outcome(False, "Save as: this tab has no Save as field yet; reload the page")
+            notify(client, out)
+            return out
+        text = field.value
+        out = self.state.save(text)
+        if out.needs_confirm and client is not None:
+            self._confirm_overwrite(client, save_file_name(text), out.message)
+        else:
+            notify(client, out)
+        return out
+
+    def _confirm_overwrite(self, client: viser.ClientHandle, name: str, why: str) -> None:
+        with client.gui.add_modal("Overwrite?") as modal:
+            client.gui.add_markdown(why.removeprefix("Save as: ").replace("; confirm to overwrite it", "."))
             yes = client.gui.add_button("Overwrite", color="red")
             no = client.gui.add_button("Cancel")
 
             @yes.on_click
             @_guard
             def _(ev: viser.GuiEvent) -> None:
-                notify(client, self.state.save(path, confirm=True))
+                notify(client, self.state.save(name, confirm=True))
                 modal.close()
 
             @no.on_click
@@ -608,8 +663,8 @@ class Dashboard:
         pending = self.state.draft_pending is not None
         if pending:
             self.draft_md.content = (
-                f"**A draft from {age / 60:.0f} min ago is available** (autosaved edits from "
-                "an earlier session). Restore it?"
+                f"**A draft of {html.escape(self.state.draft_map)}, autosaved {age / 60:.0f} min ago, is "
+                "available** (edits of an earlier session of this server). Restore it?"
             )
         self.draft_md.visible = pending
         self.draft_buttons.visible = pending
@@ -880,16 +935,22 @@ def create_dashboard(
     drafts_dir: Path | None = None,
     config: Any = None,
     source_path: Path | None = None,
+    workspace: Path | None = None,
 ) -> tuple[viser.ViserServer, Dashboard]:
-    """Start a viser server on host:port with a dashboard for `gm`. The caller checks the port first."""
+    """Start a viser server on host:port with a dashboard for `gm`. The caller checks the port first.
+
+    `workspace` is the one folder "Save as" writes into (created if missing); None turns saving off."""
     from .state import DashboardConfig
 
+    ws = prepare_workspace(workspace) if workspace is not None else None
     state = AppState(
         gm,
         config=config or DashboardConfig(),
         drafts_dir=drafts_dir,
         source_path=source_path,
         param_groups=param_groups(),
+        workspace=ws,
+        draft_key=draft_key(ws, port),
     )
     server = viser.ViserServer(host=host, port=port, label="TrenchNav", verbose=False)
     try:

@@ -11,8 +11,12 @@ tabs share one `AppState`, so an edit in one tab reaches the others through the 
 from __future__ import annotations
 
 import contextlib
+import errno
+import hashlib
 import math
 import os
+import re
+import stat
 import tempfile
 import threading
 import time
@@ -25,7 +29,7 @@ from typing import Any
 import yaml
 
 from planners.grid import Cell, DynamicObstacle, GridMap, MapError, random_map
-from planners.io import write_atomic
+from planners.io import remove_stale_temps, write_atomic
 from planners.params import ParamError, as_dict, param, with_overrides
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
@@ -99,10 +103,13 @@ class Tool(StrEnum):
     WAYPOINT = "waypoint"
 
 
+#: The cell tools paint (or erase) and never toggle: applying one twice is the same as once, so a click that
+#: the browser drops or sends twice can never flip a cell back (viser's client sends at most one click per
+#: 50 ms and drops the others).
 TOOL_LABELS: dict[Tool, str] = {
-    Tool.OBSTACLE: "Toggle obstacle",
-    Tool.UNKNOWN: "Toggle unknown obstacle",
-    Tool.STEP: "Toggle step",
+    Tool.OBSTACLE: "Paint obstacle",
+    Tool.UNKNOWN: "Paint unknown obstacle",
+    Tool.STEP: "Paint step",
     Tool.ERASE: "Erase",
     Tool.START: "Set start",
     Tool.GOAL: "Set goal",
@@ -185,14 +192,85 @@ def default_drafts_dir() -> Path:
     return Path(base) / "trenchnav"
 
 
+# ------------------------------------------------------------------------------------------ workspace
+#: Longest file name that "Save as" accepts, in characters, ".yaml" included.
+SAVE_NAME_MAX = 100
+#: A leftover temporary file of the atomic writer older than this is deleted at start (a live writer keeps
+#: its temporary file for milliseconds).
+STALE_TEMP_S = 10.0
+_SAVE_NAME_CHARS = re.compile(r"^\w[\w .+-]*$")
+
+
+def default_workspace_dir() -> Path:
+    """Where "Save as" writes unless ``serve --workspace`` says otherwise: $XDG_DATA_HOME/trenchnav, or
+    ~/.local/share/trenchnav."""
+    base = os.environ.get("XDG_DATA_HOME") or str(Path.home() / ".local" / "share")
+    return Path(base) / "trenchnav"
+
+
+def prepare_workspace(path: Path | str) -> Path:
+    """Create the workspace folder if needed and return its resolved path; OSError when it cannot be one."""
+    p = Path(path).expanduser()
+    if p.exists() and not p.is_dir():
+        raise NotADirectoryError(errno.ENOTDIR, "it is not a folder", str(p))
+    p.mkdir(parents=True, exist_ok=True)
+    return p.resolve()
+
+
+def save_file_name(text: str) -> str:
+    """The file name that the "Save as" field's `text` stands for; ValueError with a one-line message otherwise.
+
+    It is a file name in the workspace, never a path: no / or \\, no leading "." or "~", no "..", no control
+    characters (NUL included), at most `SAVE_NAME_MAX` characters of letters, digits, space, "_", ".", "+"
+    and "-". Surrounding spaces are ignored; a name without any extension gets ".yaml"; any other extension
+    is refused."""
+    name = str(text).strip()
+    if not name:
+        raise ValueError("Save as: type a file name, for example map.yaml")
+    if any(ord(c) < 32 or ord(c) == 127 for c in name):
+        raise ValueError("Save as: the file name contains a control character")
+    if "/" in name or "\\" in name:
+        raise ValueError("Save as: type a file name without / or \\; files are saved in the workspace folder")
+    if name.startswith((".", "~")):
+        raise ValueError("Save as: the file name must not start with '.' or '~'")
+    if ".." in name:
+        raise ValueError("Save as: the file name must not contain '..'")
+    if not name.lower().endswith(".yaml"):
+        if "." in name:
+            raise ValueError("Save as: the file name must end in .yaml")
+        name += ".yaml"
+    if len(name) > SAVE_NAME_MAX:
+        raise ValueError(f"Save as: the file name is longer than {SAVE_NAME_MAX} characters")
+    if not _SAVE_NAME_CHARS.match(name):
+        raise ValueError("Save as: use only letters, digits, spaces and _ . + - in the file name")
+    return name
+
+
+def default_save_name(gm: GridMap, source: Path | None, workspace: Path | None) -> str:
+    """What "Save as" shows first: the opened file's name when it is in the workspace, else the map's name
+    (or "map") made into a valid file name."""
+    if source is not None and workspace is not None and Path(source).parent == workspace:
+        with contextlib.suppress(ValueError):
+            return save_file_name(Path(source).name)
+    stem = re.sub(r"[^\w+-]+", "-", gm.name or "").strip("-_")[: SAVE_NAME_MAX - 5]
+    try:
+        return save_file_name(stem or "map")
+    except ValueError:
+        return "map.yaml"
+
+
+def draft_key(workspace: Path | None, port: int | None) -> str:
+    """The drafts of one server: a short hash of its workspace folder and port, so that two servers sharing
+    the drafts folder keep one draft each."""
+    return hashlib.sha256(f"{workspace}\0{port}".encode()).hexdigest()[:12]
+
+
 # ------------------------------------------------------------------------------------------ state
 Listener = Callable[[str], None]
 
 
 @dataclass
 class _Stroke:
-    target: Cell | None = None  # the kind a toggle stroke paints (decided on its first cell)
-    height: float = 0.0
     pushed: bool = False
 
 
@@ -204,6 +282,10 @@ class AppState:
     config: DashboardConfig = field(default_factory=DashboardConfig)
     drafts_dir: Path | None = None
     source_path: Path | None = None
+    #: The folder "Save as" writes into (`save`); None: saving is off (Download still works).
+    workspace: Path | None = None
+    #: Names this server's draft files (`draft_key`); "" gives the plain draft.yaml.
+    draft_key: str = ""
     #: parameter overrides per group (a planner name, or "dwa"); applied over the config's defaults.
     param_groups: dict[str, type] = field(default_factory=dict)
     overrides: dict[str, dict[str, Any]] = field(default_factory=dict)
@@ -218,9 +300,15 @@ class AppState:
         self._building: int | None = None  # index of the dynamic obstacle the waypoint tool extends
         self._pending_point: tuple[float, float] | None = None
         self.draft_pending: Path | None = None
+        self.draft_map = ""  # which map the offered draft is: its name and size
+        self.draft_mtime = 0.0
         self.gm = self.gm.copy()
+        if self.workspace is not None:
+            self.workspace = Path(self.workspace).resolve()
+            remove_stale_temps(self.workspace, STALE_TEMP_S)
         if self.drafts_dir is not None:
             self.drafts_dir = Path(self.drafts_dir)
+            remove_stale_temps(self.drafts_dir, STALE_TEMP_S)
             self._find_draft()
 
     # ------------------------------------------------------------------------------------- plumbing
@@ -270,8 +358,7 @@ class AppState:
 
     # ------------------------------------------------------------------------------------- tools
     def begin_stroke(self, who: Any = None) -> None:
-        """Start a click-and-drag by user `who`: their cells until `end_stroke` are one undo step, painting one
-        kind."""
+        """Start a click-and-drag by user `who`: their cells until `end_stroke` are one undo step."""
         with self.lock:
             self._strokes[who] = _Stroke()
 
@@ -287,7 +374,10 @@ class AppState:
         step_height: float | None = None,
         who: Any = None,
     ) -> Outcome:
-        """Apply `tool` to `cell` (x, y) for user `who`. Outside a stroke of theirs, one call is one undo step."""
+        """Apply `tool` to `cell` (x, y) for user `who`. Outside a stroke of theirs, one call is one undo step.
+
+        Idempotent: a cell tool sets the cell to its kind (Erase: free; a step: the given height), whatever
+        the cell was, so the same call twice changes nothing the second time."""
         try:
             tool = Tool(tool)
         except ValueError:
@@ -331,13 +421,6 @@ class AppState:
             }
             want = kind_of[tool]
             cur = Cell(int(gm.cells[y, x]))
-            if tool != Tool.ERASE:
-                if stroke is not None and stroke.target is not None:
-                    want = stroke.target
-                elif cur == want and (want != Cell.STEP or gm.heights[y, x] == h):
-                    want = Cell.FREE  # toggle off
-                if stroke is not None and stroke.target is None:
-                    stroke.target = want
             if want != Cell.FREE and (x, y) in (gm.start, gm.goal):
                 which = "start" if (x, y) == gm.start else "goal"
                 return Outcome(False, f"{tool.value}: ({x}, {y}) is the {which}; move it first")
@@ -498,32 +581,65 @@ class AppState:
         with self.lock:
             return serialize_map(self.gm)
 
-    def save(self, path: Path | str, *, confirm: bool = False) -> Outcome:
-        """Save the map as YAML, atomically. A bundled map needs ``confirm=True`` to be overwritten."""
-        p = Path(path)
-        if p.suffix.lower() not in (".yaml", ".yml"):
-            return Outcome(False, f"save: {p.name}: the file name must end in .yaml")
-        if is_bundled(p) and p.exists() and not confirm:
-            return Outcome(
-                False, f"save: {p.name} is a bundled map; confirm to overwrite it", needs_confirm=True
-            )
+    def save(self, name: str, *, confirm: bool = False) -> Outcome:
+        """Save the map as YAML, atomically, as the file `name` (see `save_file_name`) in the workspace.
+
+        An existing file is overwritten only with ``confirm=True`` (``needs_confirm`` asks for it) and keeps
+        its permissions; a symbolic link, or anything that is not a regular file, is refused even then."""
+        ws = self.workspace
+        if ws is None:
+            return Outcome(False, "Save as: this server has no workspace folder; use Download YAML")
+        try:
+            fname = save_file_name(name)
+        except ValueError as e:
+            return Outcome(False, str(e))
+        if not ws.is_dir():
+            return Outcome(False, f"Save as: the workspace folder {ws} does not exist any more")
+        target = ws / fname
+        try:
+            old = os.lstat(target)
+        except FileNotFoundError:
+            old = None
+        except OSError as e:
+            return Outcome(False, f"Save as: {fname}: {e.strerror or e}")
+        if old is not None:
+            if stat.S_ISLNK(old.st_mode):
+                return Outcome(
+                    False,
+                    f"Save as: {fname} in the workspace is a symbolic link; saving never follows or replaces "
+                    "one, choose another name",
+                )
+            if not stat.S_ISREG(old.st_mode):
+                return Outcome(False, f"Save as: {fname} in the workspace is not a regular file")
+            if not confirm:
+                what = "a bundled map" if is_bundled(target) else "an existing file"
+                return Outcome(
+                    False, f"Save as: {fname} is {what}; confirm to overwrite it", needs_confirm=True
+                )
         text = self.export_yaml()
         try:
-            atomic_write(p, text)
+            atomic_write(target, text)
         except OSError as e:
-            return Outcome(False, f"save: {p}: {e.strerror or e}")
+            return Outcome(False, f"Save as: {fname}: {e.strerror or e}")
         with self.lock:
-            self.source_path = p
-        return Outcome(True, f"saved {p}")
+            self.source_path = target
+        return Outcome(True, f"saved {fname} in {ws}")
 
     # ------------------------------------------------------------------------------------- drafts
+    def _draft_file(self, part: str = "") -> Path | None:
+        # draft[-KEY][-part].yaml: one set of draft files per server (workspace and port, `draft_key`).
+        if self.drafts_dir is None:
+            return None
+        stem = "-".join(x for x in ("draft", self.draft_key, part) if x)
+        return self.drafts_dir / f"{stem}.yaml"
+
     @property
     def draft_path(self) -> Path | None:
-        return None if self.drafts_dir is None else self.drafts_dir / "draft.yaml"
+        return self._draft_file()
 
     @property
     def draft_params_path(self) -> Path | None:
-        return None if self.drafts_dir is None else self.drafts_dir / "draft-params.yaml"
+        return self._draft_file("params")
 
     def _autosave(self) -> None:
         # lock held. A failing autosave must never break an edit.
@@ -548,11 +664,11 @@ class AppState:
         if gm != self.gm:
             # Keep the offered draft aside, so that edits made before answering the offer (which autosave
             # over draft.yaml) do not destroy it.
-            keep = self.drafts_dir / "draft-restore.yaml"
+            keep = self._draft_file("restore")
             try:
                 atomic_write(keep, p.read_bytes())
                 pp = self.draft_params_path
-                keep_params = self.drafts_dir / "draft-restore-params.yaml"
+                keep_params = self._draft_file("restore-params")
                 if pp is not None and pp.exists():
                     atomic_write(keep_params, pp.read_bytes())
                 else:  # never pair this draft with an older session's parameters
@@ -560,10 +676,14 @@ class AppState:
             except OSError:
                 return
             self.draft_pending = keep
+            self.draft_map = f"{gm.name or 'unnamed'} ({gm.width}×{gm.height} cells)"
+            self.draft_mtime = p.stat().st_mtime
 
     def draft_age_s(self) -> float | None:
-        p = self.draft_pending
-        return None if p is None else max(0.0, time.time() - p.stat().st_mtime)
+        """How long ago the offered draft was autosaved (by the earlier session), seconds."""
+        if self.draft_pending is None:
+            return None
+        return max(0.0, time.time() - self.draft_mtime)
 
     def restore_draft(self) -> Outcome:
         p = self.draft_pending
@@ -576,7 +696,7 @@ class AppState:
         except (MapError, OSError) as e:
             return Outcome(False, f"restore: {e}")
         params: dict[str, dict[str, Any]] = {}
-        pp = p.with_name("draft-restore-params.yaml")
+        pp = self._draft_file("restore-params")
         if pp.exists():
             try:
                 params = yaml.safe_load(pp.read_text()) or {}
