@@ -58,13 +58,15 @@ def test_a_bad_upload_leaves_the_map_untouched_with_a_one_line_message(name, con
 
 # ------------------------------------------------------------------------------------------ saving
 def test_save_is_yaml_that_loads_back_equal(tmp_path):
-    st = AppState(base_map())
+    st = AppState(base_map(), workspace=tmp_path)
     st.apply_tool(Tool.STEP, (5, 1), step_height=0.2)
-    p = tmp_path / "out.yaml"
-    out = st.save(p)
+    out = st.save("out.yaml")
     assert out.ok, out.message
-    assert io.load_map(p) == st.gm
-    assert not st.save(tmp_path / "out.txt").ok  # must be .yaml
+    assert io.load_map(tmp_path / "out.yaml") == st.gm
+    assert st.source_path == tmp_path / "out.yaml"
+    out = st.save("out.txt")  # must be .yaml
+    assert not out.ok and out.message.startswith("Save as:") and not (tmp_path / "out.txt").exists()
+    assert not AppState(base_map()).save("x.yaml").ok  # no workspace: saving is off
 
 
 def test_atomic_write_failure_keeps_the_old_file_and_leaves_no_temp(tmp_path, monkeypatch):
@@ -79,9 +81,10 @@ def test_atomic_write_failure_keeps_the_old_file_and_leaves_no_temp(tmp_path, mo
         atomic_write(p, "new")
     assert p.read_text() == "old"
     assert sorted(os.listdir(tmp_path)) == ["m.yaml"]
-    st = AppState(base_map())
-    out = st.save(p)
+    st = AppState(base_map(), workspace=tmp_path)
+    out = st.save("m.yaml", confirm=True)
     assert not out.ok and "No space left" in out.message and p.read_text() == "old"
+    assert sorted(os.listdir(tmp_path)) == ["m.yaml"]
 
 
 def test_bundled_maps_need_confirmation(tmp_path, monkeypatch):
@@ -89,16 +92,16 @@ def test_bundled_maps_need_confirmation(tmp_path, monkeypatch):
     maps.mkdir()
     (maps / "map1.yaml").write_text(io.dumps_yaml(base_map()))
     monkeypatch.setattr(state_mod, "MAPS_DIR", maps)
-    st = AppState(base_map())
+    st = AppState(base_map(), workspace=maps)  # `serve --workspace maps`, for the project's developers
     st.apply_tool(Tool.OBSTACLE, (1, 1))
     original = (maps / "map1.yaml").read_text()
-    out = st.save(maps / "map1.yaml")
+    out = st.save("map1.yaml")
     assert not out.ok and out.needs_confirm and "bundled" in out.message
     assert (maps / "map1.yaml").read_text() == original
-    assert st.save(maps / "map1.yaml", confirm=True).ok
+    assert st.save("map1.yaml", confirm=True).ok
     assert io.load_map(maps / "map1.yaml") == st.gm
     # A new file in maps/ is not an overwrite.
-    assert st.save(maps / "new.yaml").ok
+    assert st.save("new.yaml").ok
 
 
 def test_real_bundled_maps_are_listed_and_load():
@@ -117,7 +120,7 @@ def test_every_edit_is_autosaved_and_offered_on_restart(tmp_path):
     st.apply_tool(Tool.OBSTACLE, (1, 1))
     st.apply_tool(Tool.GOAL, (6, 5))
     assert st.set_param("improved", "repulsion_gain", 2.5).ok
-    assert io.load_map(tmp_path / "draft.yaml") == st.gm
+    assert st.draft_path == tmp_path / "draft.yaml" and io.load_map(st.draft_path) == st.gm
     edited = st.gm.copy()
     # "Restart": a new state on the original map finds the draft and offers it.
     st2 = AppState(base_map(), drafts_dir=tmp_path, param_groups={"improved": ImprovedConfig})
@@ -134,7 +137,7 @@ def test_every_edit_is_autosaved_and_offered_on_restart(tmp_path):
 def test_a_draft_equal_to_the_map_is_not_offered(tmp_path):
     st = AppState(base_map(), drafts_dir=tmp_path)
     st.apply_tool(Tool.OBSTACLE, (1, 1))
-    st.apply_tool(Tool.OBSTACLE, (1, 1))  # back to the original
+    st.apply_tool(Tool.ERASE, (1, 1))  # back to the original
     assert AppState(base_map(), drafts_dir=tmp_path).draft_pending is None
 
 

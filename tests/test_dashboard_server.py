@@ -4,6 +4,7 @@ a batched-mesh click without an instance index), re-planning on edits and droppi
 from __future__ import annotations
 
 import socket
+import threading
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -31,6 +32,7 @@ class FakeCamera:
 class FakeClient:
     camera: FakeCamera
     notes: list[str]
+    client_id: int = 0
 
     def add_notification(self, title: str, body: str, **_: Any) -> None:
         self.notes.append(body)
@@ -131,3 +133,100 @@ def test_parameter_widgets_are_generated_from_the_specs(dash):
     assert names == {s.name for s in specs(ImprovedConfig)}
     assert ("dwa", "critics") not in dash._param_widgets
     assert ("dwa", "alpha") in dash._param_widgets and ("robot", "v_max") in dash._param_widgets
+
+
+def _click_through(cam: np.ndarray, cell: tuple[int, int], client: Any, r: float = 0.5) -> Click:
+    """A click on `cell` as viser delivers it: a ray from the camera through the cell's centre, no instance."""
+    c = np.array([cell[0] * r, cell[1] * r, 0.0])
+    return Click(tuple(cam), tuple(c - cam), None, client)
+
+
+def _burst(rng: np.random.Generator, cells: list[tuple[int, int]]) -> list[tuple[int, int]]:
+    """The events a burst of clicks on `cells` delivers: each one dropped (p = 0.25), delivered once, or
+    delivered twice (p = 0.25); then a few clicks again on cells already done (the user re-clicking)."""
+    out: list[tuple[int, int]] = []
+    for c in cells:
+        u = rng.random()
+        if u < 0.25:
+            continue
+        out.append(c)
+        if u > 0.75:
+            out.append(c)
+    if out:
+        out += [out[int(i)] for i in rng.integers(len(out), size=5)]
+    return out
+
+
+def test_a_burst_with_lost_and_repeated_clicks_ends_as_painted_and_drawn_as_the_state(dash):
+    """Issue 11 item 9: paint and erase are idempotent, so a dropped or duplicated event never flips a cell,
+    and after a burst (clicks and drag strokes from four clients on viser's thread pool at once) the grid the
+    clients are sent is the server's state."""
+    from app.dashboard.geometry import COLOURS
+    from app.dashboard.state import TOOL_LABELS, Tool
+
+    st = dash.state
+    w, h = st.gm.width, st.gm.height
+    rng = np.random.default_rng(20240611)
+    inner = [(x, y) for x in range(1, w - 1) for y in range(1, h - 1)]
+    order = [inner[int(i)] for i in rng.permutation(len(inner))]
+    cam = np.array([2.7, 2.9, 9.0])
+    clients = [FakeClient(FakeCamera(tuple(cam)), [], client_id=100 + k) for k in range(4)]
+
+    def run(tool: Tool, per_client: list[list[tuple[int, int]]], strokes: list[list[tuple[int, int]]]):
+        dash.tool.value = TOOL_LABELS[tool]
+        assert dash.current_tool() == tool
+
+        def clicks(client, events):
+            for c in events:
+                dash._on_grid_click(_click_through(cam, c, client))
+
+        def drag(client, events):  # one stroke: start on its first cell, pointer updates over the rest
+            def on_ray(cell):
+                c = np.array([cell[0] * 0.5, cell[1] * 0.5, 0.0])
+                return tuple(cam + 0.6 * (c - cam))
+
+            first = events[0]
+            dash._on_grid_drag(Drag("start", on_ray(first), on_ray(first), None, client))
+            for c in events[1:]:
+                dash._on_grid_drag(Drag("update", on_ray(first), on_ray(c), None, client))
+            dash._on_grid_drag(Drag("end", on_ray(first), on_ray(events[-1]), None, client))
+
+        jobs = [threading.Thread(target=clicks, args=(clients[k], per_client[k])) for k in range(2)]
+        jobs += [
+            threading.Thread(target=drag, args=(clients[2 + k], strokes[k])) for k in range(2) if strokes[k]
+        ]
+        for t in jobs:
+            t.start()
+        for t in jobs:
+            t.join()
+
+    # Paint: 60 cells clicked by two clients, 30 more in two drag strokes; a quarter of the events lost.
+    click_cells, stroke_cells = order[:60], order[60:90]
+    paint_clicks = [_burst(rng, click_cells[0::2]), _burst(rng, click_cells[1::2])]
+    paint_strokes = [
+        [stroke_cells[0], *_burst(rng, stroke_cells[1:15])],
+        [stroke_cells[15], *_burst(rng, stroke_cells[16:])],
+    ]
+    run(Tool.OBSTACLE, paint_clicks, paint_strokes)
+    painted = {c for ev in paint_clicks + paint_strokes for c in ev}
+    # Erase: some painted cells and some free ones, with the same kind of losses and repeats.
+    targets = sorted(painted)[::3] + order[90:96]
+    erase_clicks = [_burst(rng, targets[0::2]), _burst(rng, targets[1::2])]
+    run(Tool.ERASE, erase_clicks, [[], []])
+    erased = {c for ev in erase_clicks for c in ev}
+    expected = painted - erased
+    assert len(expected) > 40 and erased & painted  # the draw was not degenerate
+
+    ys, xs = np.nonzero(st.gm.cells == Cell.OBSTACLE)
+    assert set(zip(xs.tolist(), ys.tolist(), strict=True)) == expected
+    assert (st.gm.cells[st.gm.cells != Cell.OBSTACLE] == Cell.FREE).all()
+    # What the clients are sent: the grid mesh's per-cell colours (instance y * w + x), against the expected set.
+    want = np.tile(np.array(COLOURS["free"], np.uint8), (w * h, 1))
+    for x, y in expected:
+        want[y * w + x] = COLOURS["obstacle"]
+    assert np.array_equal(np.asarray(dash._grid_handle.batched_colors), want)
+    assert all(not c.notes for c in clients), [c.notes for c in clients]
+
+    dash.tool.value = TOOL_LABELS[Tool.OBSTACLE]
+    st.clear()
+    wait_drawn(dash)

@@ -78,13 +78,22 @@ def test_cell_colours_distinguish_kinds_and_shade_steps_by_height():
 
 
 # ------------------------------------------------------------------------------------------ tools
-def test_toggle_obstacle_twice_restores_the_cell():
+def test_painting_twice_is_painting_once_and_erase_clears():
+    # The tools paint, never toggle: a click the browser delivers twice cannot flip the cell back.
     st = AppState(small_map())
     assert st.apply_tool(Tool.OBSTACLE, (4, 4)).changed
     assert st.gm.cells[4, 4] == Cell.OBSTACLE
-    assert st.apply_tool(Tool.OBSTACLE, (4, 4)).changed
-    assert st.gm.cells[4, 4] == Cell.FREE
-    assert st.version == 2
+    out = st.apply_tool(Tool.OBSTACLE, (4, 4))
+    assert out.ok and not out.changed and st.gm.cells[4, 4] == Cell.OBSTACLE
+    assert st.version == 1
+    assert st.undo().ok and st.gm.cells[4, 4] == Cell.FREE and not st.can_undo  # the repeat: no undo step
+    assert st.redo().ok
+    assert st.apply_tool(Tool.ERASE, (4, 4)).changed and st.gm.cells[4, 4] == Cell.FREE
+    assert not st.apply_tool(Tool.ERASE, (4, 4)).changed
+    # Painting another kind over a cell replaces its kind.
+    st.apply_tool(Tool.OBSTACLE, (4, 4))
+    assert st.apply_tool(Tool.UNKNOWN, (4, 4)).changed and st.gm.cells[4, 4] == Cell.UNKNOWN
+    assert st.version == 6
 
 
 def test_each_cell_tool_sets_its_kind_and_erase_clears():
@@ -93,8 +102,10 @@ def test_each_cell_tool_sets_its_kind_and_erase_clears():
     st.apply_tool(Tool.STEP, (2, 1), step_height=0.2)
     assert st.gm.cells[1, 1] == Cell.UNKNOWN
     assert st.gm.cells[1, 2] == Cell.STEP and st.gm.heights[1, 2] == 0.2
-    # A step of another height replaces the height instead of toggling off.
+    # A step of another height replaces the height; the same height again changes nothing.
     st.apply_tool(Tool.STEP, (2, 1), step_height=0.1)
+    assert st.gm.cells[1, 2] == Cell.STEP and st.gm.heights[1, 2] == 0.1
+    assert not st.apply_tool(Tool.STEP, (2, 1), step_height=0.1).changed
     assert st.gm.cells[1, 2] == Cell.STEP and st.gm.heights[1, 2] == 0.1
     st.apply_tool(Tool.ERASE, (2, 1))
     st.apply_tool(Tool.ERASE, (1, 1))
@@ -161,21 +172,23 @@ def test_waypoint_tool_builds_a_dynamic_obstacle():
 
 def test_a_drag_stroke_paints_one_kind_and_is_one_undo_step():
     st = AppState(small_map())
-    st.apply_tool(Tool.OBSTACLE, (3, 3))  # already an obstacle: the stroke starting on free cell paints
+    st.apply_tool(Tool.OBSTACLE, (3, 3))  # already an obstacle: the stroke paints over it, no toggle
     st.begin_stroke()
-    for x in range(1, 6):
+    for x in (1, 2, 3, 3, 4, 5, 5):  # pointer updates may repeat a cell
         st.apply_tool(Tool.OBSTACLE, (x, 3))
     st.end_stroke()
     assert (st.gm.cells[3, 1:6] == Cell.OBSTACLE).all()  # (3, 3) was not toggled off mid-stroke
     st.undo()
     assert list(st.gm.cells[3, :6]) == [0, 0, 0, 1, 0, 0]
-    # A stroke starting on an obstacle erases.
+    # An erase stroke clears, also over cells that are already free.
     st.redo()
     st.begin_stroke()
-    for x in range(2, 5):
-        st.apply_tool(Tool.OBSTACLE, (x, 3))
+    for x in (0, 2, 3, 4, 4, 6):
+        st.apply_tool(Tool.ERASE, (x, 3))
     st.end_stroke()
-    assert list(st.gm.cells[3, :6]) == [0, 1, 0, 0, 0, 1]
+    assert list(st.gm.cells[3, :7]) == [0, 1, 0, 0, 0, 1, 0]
+    st.undo()
+    assert (st.gm.cells[3, 1:6] == Cell.OBSTACLE).all()  # the erase stroke was one undo step
 
 
 # ------------------------------------------------------------------------------------------ history
