@@ -212,6 +212,7 @@ def live(tmp_path_factory) -> Iterator[Live]:
         port=port,
         drafts_dir=drafts,
         config=DashboardConfig(upload_limit_kb=4),
+        workspace=tmp_path_factory.mktemp("workspace"),
     )
     assert server.get_port() == port
     lv = Live(server, dash, f"http://127.0.0.1:{port}/")

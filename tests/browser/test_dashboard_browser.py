@@ -8,6 +8,7 @@ import shutil
 
 import numpy as np
 
+from planners import io
 from planners.grid import Cell
 
 
@@ -102,14 +103,14 @@ def test_two_pages_see_each_others_edits(live, browser):
     st = live.dash.state
     info_b = b.get_by_text("dynamic obstacle(s)").first
     before = info_b.inner_text()
-    select_tool(a, "Toggle obstacle", "Set goal")
+    select_tool(a, "Paint obstacle", "Set goal")
     v0 = st.version
     live.click_cell(a, ca, (15, 3))
     live.wait_for(lambda: st.version > v0, what="the goal edit")
     assert st.gm.goal == (15, 3)
     live.wait_for(lambda: "goal (15, 3)" in info_b.inner_text(), what="page B to show page A's edit")
     assert info_b.inner_text() != before
-    select_tool(a, "Set goal", "Toggle obstacle")
+    select_tool(a, "Set goal", "Paint obstacle")
     b.close()
 
 
@@ -119,12 +120,12 @@ def test_start_on_an_obstacle_is_refused_with_a_notification(live, browser):
     ys, xs = np.nonzero(st.gm.cells == Cell.OBSTACLE)
     cell = (int(xs[0]), int(ys[0]))
     before = st.gm.copy()
-    select_tool(page, "Toggle obstacle", "Set start")
+    select_tool(page, "Paint obstacle", "Set start")
     live.click_cell(page, client, cell)
     page.get_by_text("is on an obstacle").first.wait_for(timeout=10_000)
     assert st.gm == before
     live.shot(page, "start-on-obstacle")
-    select_tool(page, "Set start", "Toggle obstacle")
+    select_tool(page, "Set start", "Paint obstacle")
 
 
 def test_upload_over_the_limit_is_refused(live, browser, tmp_path):
@@ -213,7 +214,7 @@ def test_playback_runs_both_fused_simulations(live, browser):
 def test_click_and_drag_paints_a_stroke_that_undoes_in_one_step(live, browser):
     page, client = live.shared(browser)
     st = live.dash.state
-    select_tool(page, "Toggle obstacle", "Toggle unknown obstacle")
+    select_tool(page, "Paint obstacle", "Paint unknown obstacle")
     row = 1
     cells = [(x, row) for x in range(12, 18)]
     assert all(st.gm.cells[row, x] == Cell.FREE for x, _ in cells)
@@ -234,7 +235,120 @@ def test_click_and_drag_paints_a_stroke_that_undoes_in_one_step(live, browser):
     live.idle()
     st.undo()
     assert st.gm == before  # the whole stroke was one undo step
-    select_tool(page, "Toggle unknown obstacle", "Toggle obstacle")
+    select_tool(page, "Paint unknown obstacle", "Paint obstacle")
+
+
+def _shown_kind(img, x: float, y: float) -> str:
+    """What the page draws at page pixel (x, y): "obstacle" (red), "free" (white/light grey) or "other"."""
+    px = np.asarray(img.crop((int(x) - 1, int(y) - 1, int(x) + 2, int(y) + 2)).convert("RGB"), dtype=float)
+    r, g, b = px.reshape(-1, 3).mean(axis=0)
+    if r > 120 and r > 1.8 * g and r > 1.8 * b:
+        return "obstacle"
+    if min(r, g, b) > 180 and max(r, g, b) - min(r, g, b) < 25:
+        return "free"
+    return "other"
+
+
+def test_quick_clicks_paint_and_the_page_shows_the_servers_grid(live, browser):
+    """Issue 11 item 9: clicks in quick succession (each cell clicked twice at once) -- viser's client sends
+    at most one click per 50 ms and drops the rest -- leave every cell whose click arrived painted, none
+    flipped back, and the page draws exactly the server's grid."""
+    import io as pyio
+
+    from PIL import Image
+
+    page, client = live.shared(browser)
+    st = live.dash.state
+    live.idle()
+    cand = [(x, 18) for x in range(2, 18, 3)] + [(x, 6) for x in range(11, 19, 2)] + [(x, 13) for x in (2, 5)]
+    cells = [c for c in cand if st.gm.cells[c[1], c[0]] == Cell.FREE and c not in (st.gm.start, st.gm.goal)]
+    assert len(cells) >= 10, cells
+    before = st.gm.copy()
+    arrived: list[tuple[int, int]] = []
+    dash = live.dash
+    original = dash.apply_click
+
+    def recording(c, cell):
+        arrived.append(cell)
+        return original(c, cell)
+
+    dash.apply_click = recording  # the entry point of both the click and the drag handler
+    try:
+        xy = [live.screen_xy(page, client, c) for c in cells]
+        for x, y in xy:
+            page.mouse.click(x, y)
+            page.mouse.click(x, y)  # at once again: a repeated click must not undo the first
+        # Quiet: no event for 1.5 s.
+        n = -1
+        while n != len(arrived):
+            n = len(arrived)
+            page.wait_for_timeout(1500)
+    finally:
+        del dash.apply_click
+    got = set(arrived)
+    assert got, "no click arrived at all"
+    assert got <= set(cells), got - set(cells)  # every click maps to the cell under the pointer
+    painted = {c for c in cells if st.gm.cells[c[1], c[0]] == Cell.OBSTACLE}
+    assert painted == got  # every click that arrived painted its cell, and no cell was flipped back
+    assert int((st.gm.cells == Cell.OBSTACLE).sum()) == int((before.cells == Cell.OBSTACLE).sum()) + len(got)
+    print(f"quick clicks: {len(cells)} cells x 2 clicks, {len(arrived)} arrived, {len(got)} cells painted")
+
+    # The page shows the server's grid: read the drawn colour at every clicked cell's centre.
+    def shown() -> dict[tuple[int, int], str]:
+        img = Image.open(pyio.BytesIO(page.screenshot()))
+        return {c: _shown_kind(img, x, y) for c, (x, y) in zip(cells, xy, strict=True)}
+
+    want = {c: "obstacle" if c in got else "free" for c in cells}
+    live.wait_for(lambda: shown() == want, timeout=30, what="the page to draw the server's grid")
+    live.shot(page, "quick-clicks")
+    for c in got:
+        st.apply_tool("erase", c)
+    assert st.gm == before
+
+
+def test_each_tab_saves_the_file_name_typed_in_it(live, browser):
+    """The "Save as" field is each tab's own: a save writes what the tab that clicked typed, never another
+    tab's name; an existing file is overwritten only after the dialog; a path is refused."""
+    a, ca = live.shared(browser)
+    b, cb = live.open(browser)
+    dash, st = live.dash, live.dash.state
+    ws = st.workspace
+    before_parent = sorted(os.listdir(ws.parent))
+    open_tab(b, "Map")
+    for page, c, name in ((a, ca, "from-a"), (b, cb, "from-b")):
+        field = widget(page, "Save as")
+        field.fill(name)
+        field.press("Tab")
+        live.wait_for(
+            lambda c=c, name=name: getattr(dash._save_fields.get(c.client_id), "value", None) == name,
+            what=f"the field of tab {name} on the server",
+        )
+    assert widget(a, "Save as").input_value() == "from-a"  # B's typing did not reach A's field
+    b.get_by_text("Save YAML", exact=True).click()
+    live.wait_for(lambda: (ws / "from-b.yaml").exists(), what="tab B's save")
+    assert not (ws / "from-a.yaml").exists()
+    a.get_by_text("Save YAML", exact=True).click()
+    live.wait_for(lambda: (ws / "from-a.yaml").exists(), what="tab A's save")
+    assert sorted(os.listdir(ws)) == ["from-a.yaml", "from-b.yaml"]
+    # Saving again over from-a.yaml asks first, in tab A only.
+    old = (ws / "from-a.yaml").read_text()
+    st.apply_tool("obstacle", (17, 18))
+    a.get_by_text("Save YAML", exact=True).click()
+    a.get_by_text("Overwrite", exact=True).wait_for(timeout=10_000)
+    assert (ws / "from-a.yaml").read_text() == old
+    a.get_by_role("button", name="Overwrite").click()
+    live.wait_for(lambda: (ws / "from-a.yaml").read_text() != old, what="the confirmed overwrite")
+    assert io.load_map(ws / "from-a.yaml") == st.gm
+    # A path is refused with a notification naming the field; nothing appears outside the workspace.
+    field = widget(b, "Save as")
+    field.fill("../escape.yaml")
+    field.press("Tab")
+    live.wait_for(lambda: dash._save_fields[cb.client_id].value == "../escape.yaml", what="tab B's path")
+    b.get_by_text("Save YAML", exact=True).click()
+    b.get_by_text("Save as: type a file name without").first.wait_for(timeout=10_000)
+    assert sorted(os.listdir(ws.parent)) == before_parent
+    st.apply_tool("erase", (17, 18))
+    b.close()
 
 
 def test_the_step_height_slider_changes_the_classification(live, browser):
