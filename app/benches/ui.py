@@ -1,6 +1,6 @@
 """`trenchnav bench ui`: the dashboard's responsiveness, measured on a live server (no browser needed).
 
-1. Edit to both paths redrawn: toggle a cell through `AppState.apply_tool` (what a click does) and wait until
+1. Edit to both paths redrawn: paint a free cell through `AppState.apply_tool` (what a click does) and wait until
    the dashboard has re-planned with traditional and improved A* and redrawn both paths and the table, on
    map2 (target < 100 ms) and on a 256x256 MovingAI map (target < 500 ms). The time includes the draft
    autosave, the debounce, the grid recolouring, both searches and the scene updates.
@@ -152,7 +152,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps({"edit_to_redraw": rows, "playback": pb}, indent=2))
         return 0
-    print("Edit -> both paths redrawn (toggle one cell; includes the debounce)")
+    print("Edit -> both paths redrawn (paint one cell; includes the debounce)")
     print(f"{'map':<16}{'size':>9}{'edits':>7}{'median ms':>11}{'p90 ms':>9}{'target':>8}{'med/target':>12}")
     for r in rows:
         print(

@@ -249,7 +249,7 @@ def save_file_name(text: str) -> str:
 def default_save_name(gm: GridMap, source: Path | None, workspace: Path | None) -> str:
     """What "Save as" shows first: the opened file's name when it is in the workspace, else the map's name
     (or "map") made into a valid file name."""
-    if source is not None and workspace is not None and Path(source).parent == workspace:
+    if source is not None and workspace is not None and Path(source).resolve().parent == workspace:
         with contextlib.suppress(ValueError):
             return save_file_name(Path(source).name)
     stem = re.sub(r"[^\w+-]+", "-", gm.name or "").strip("-_")[: SAVE_NAME_MAX - 5]
