@@ -283,15 +283,27 @@ def test_quick_clicks_paint_and_the_page_shows_the_servers_grid(live, browser):
         while n != len(arrived):
             n = len(arrived)
             page.wait_for_timeout(1500)
+        got = set(arrived)
+        assert got, "no click arrived at all"
+        # Click the painted cells again, slowly enough (> 50 ms apart) to arrive: a toggle would clear them.
+        first = len(arrived)
+        for c, (x, y) in zip(cells, xy, strict=True):
+            if c in got:
+                page.mouse.click(x, y)
+                page.wait_for_timeout(150)
+        live.wait_for(lambda: len(arrived) > first, what="a repeated click to arrive")
+        page.wait_for_timeout(1500)
     finally:
         del dash.apply_click
+    assert set(arrived[first:]) <= got
     got = set(arrived)
-    assert got, "no click arrived at all"
     assert got <= set(cells), got - set(cells)  # every click maps to the cell under the pointer
     painted = {c for c in cells if st.gm.cells[c[1], c[0]] == Cell.OBSTACLE}
     assert painted == got  # every click that arrived painted its cell, and no cell was flipped back
     assert int((st.gm.cells == Cell.OBSTACLE).sum()) == int((before.cells == Cell.OBSTACLE).sum()) + len(got)
-    print(f"quick clicks: {len(cells)} cells x 2 clicks, {len(arrived)} arrived, {len(got)} cells painted")
+    print(
+        f"quick clicks: {len(cells)} cells x 2 clicks, {first} arrived, then {len(arrived) - first} repeats"
+    )
 
     # The page shows the server's grid: read the drawn colour at every clicked cell's centre.
     def shown() -> dict[tuple[int, int], str]:
