@@ -22,8 +22,11 @@ from enum import IntEnum
 
 import numpy as np
 
-#: The largest map accepted by every importer, in cells (documented in maps/README.md).
-MAX_CELLS = 4096 * 4096
+from .limits import LIMITS
+
+#: The largest map accepted by every importer, in cells: `planners.limits.InputLimits.max_cells`
+#: (documented in maps/README.md).
+MAX_CELLS = LIMITS.max_cells
 
 
 class Cell(IntEnum):
@@ -39,6 +42,7 @@ class MapError(ValueError):
     def __init__(
         self, message: str, *, source: str | None = None, line: int | None = None, field: str | None = None
     ):
+        message = " ".join(str(message).split())  # one line, whatever the cause's text held
         self.source, self.line, self.field, self.detail = source, line, field, message
         where = source or "<map>"
         if line is not None:

@@ -16,13 +16,16 @@ import math
 from dataclasses import dataclass, fields
 from typing import Any, get_type_hints
 
+from .text import one_line, short_repr
+
 
 class ParamError(ValueError):
     """A one-line error naming the parameter (the field)."""
 
     def __init__(self, key: str, message: str):
         self.key = key
-        super().__init__(f"{key}: {message}")
+        shown = key if isinstance(key, str) and len(key) <= 64 and key.isprintable() else short_repr(key, 64)
+        super().__init__(one_line(f"{shown}: {message}"))
 
 
 @dataclass(frozen=True)
@@ -99,28 +102,28 @@ def _coerce(spec: ParamSpec, value: Any) -> Any:
             return True
         if s in ("0", "false", "no", "off"):
             return False
-        raise ParamError(key, f"expected true or false, got {value!r}")
+        raise ParamError(key, f"expected true or false, got {short_repr(value)}")
     if t is int:
         if isinstance(value, bool):
-            raise ParamError(key, f"expected an integer, got {value!r}")
+            raise ParamError(key, f"expected an integer, got {short_repr(value)}")
         try:
             f = float(value)
         except (TypeError, ValueError):
-            raise ParamError(key, f"expected an integer, got {value!r}") from None
+            raise ParamError(key, f"expected an integer, got {short_repr(value)}") from None
         if not math.isfinite(f) or f != int(f):
-            raise ParamError(key, f"expected an integer, got {value!r}")
+            raise ParamError(key, f"expected an integer, got {short_repr(value)}")
         return int(f)
     if t is float:
         if isinstance(value, bool):
-            raise ParamError(key, f"expected a number, got {value!r}")
+            raise ParamError(key, f"expected a number, got {short_repr(value)}")
         try:
             f = float(value)
         except (TypeError, ValueError):
-            raise ParamError(key, f"expected a number, got {value!r}") from None
+            raise ParamError(key, f"expected a number, got {short_repr(value)}") from None
         if math.isnan(f):
             raise ParamError(key, "is NaN; expected a number")
         if math.isinf(f):
-            raise ParamError(key, f"must be finite, got {value!r}")
+            raise ParamError(key, f"must be finite, got {short_repr(value)}")
         return f
     if t is str:
         return str(value)
@@ -131,7 +134,9 @@ def check_value(spec: ParamSpec, value: Any) -> Any:
     """Coerce and range-check one value; raise `ParamError` naming the key."""
     v = _coerce(spec, value)
     if spec.choices is not None and v not in spec.choices:
-        raise ParamError(spec.name, f"must be one of {', '.join(map(str, spec.choices))}; got {v!r}")
+        raise ParamError(
+            spec.name, f"must be one of {', '.join(map(str, spec.choices))}; got {short_repr(v)}"
+        )
     unit = f" {spec.unit}" if spec.unit else ""
     if spec.lo is not None and v < spec.lo:
         raise ParamError(spec.name, f"must be >= {spec.lo}{unit}, got {v}")

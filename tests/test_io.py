@@ -14,9 +14,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from PIL import Image
 
-import planners.io.yaml_format as yaml_format
 from planners.grid import MAX_CELLS, Cell, DynamicObstacle, GridMap, MapError
 from planners.io import dumps_yaml, load_map, load_scen, loads_map, save_map, save_ros
+from planners.limits import InputLimits
 
 F, O, U, S = int(Cell.FREE), int(Cell.OBSTACLE), int(Cell.UNKNOWN), int(Cell.STEP)
 MOVINGAI = Path("/work/shared/data/movingai")
@@ -232,10 +232,15 @@ def test_yaml_syntax_error_has_line(tmp_path):
     assert e.source == str(p) and e.line is not None and e.line >= 4 and "invalid YAML" in str(e)
 
 
-def test_yaml_oversized_grid_rejected_before_cells(tmp_path, monkeypatch):
-    monkeypatch.setattr(yaml_format, "MAX_CELLS", 11)  # the tiny map has 12 cells
+def test_yaml_oversized_grid_rejected_before_cells(tmp_path):
+    limits = InputLimits(max_cells=11)  # the tiny map has 12 cells
     p = write(tmp_path, "m.yaml", TINY)
-    expect_error(lambda: load_map(p), source=str(p), field="grid", contains="exceeds the limit of 11 cells")
+    expect_error(
+        lambda: load_map(p, limits=limits),
+        source=str(p),
+        field="grid",
+        contains="exceeds the limit of 11 cells",
+    )
 
 
 def test_file_size_limit(tmp_path):

@@ -13,7 +13,6 @@ from __future__ import annotations
 import contextlib
 import math
 import os
-import tempfile
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -128,38 +127,17 @@ def serialize_map(gm: GridMap) -> str:
     return io.dumps_yaml(gm)
 
 
-def parse_map(filename: str, content: bytes, *, max_unpacked: int = 64 * 1024 * 1024) -> GridMap:
-    """Parse an uploaded map in any format planners.io reads; raise `MapError` on bad input.
+def parse_map(filename: str, content: bytes, *, max_unpacked: int | None = None) -> GridMap:
+    """Parse an uploaded map in any format planners.io reads, a ``.zip`` included (one map file and, for a
+    ROS map, its image; read in memory, `planners.io.archive`); raise `MapError` on bad input. The limits
+    are `planners.limits.InputLimits` (`max_unpacked` overrides `max_unpacked_bytes`)."""
+    import dataclasses
 
-    A ``.zip`` holding one map file (for a ROS map: its YAML and the image it names) is unpacked into a
-    temporary directory first; its unpacked size is limited to `max_unpacked` bytes."""
     from planners import io
+    from planners.limits import LIMITS
 
-    if not filename.lower().endswith(".zip"):
-        return io.loads_map(content, name=filename)
-    import io as pyio
-    import zipfile
-
-    try:
-        zf = zipfile.ZipFile(pyio.BytesIO(content))
-    except zipfile.BadZipFile:
-        raise MapError("not a zip archive", source=filename) from None
-    with zf:
-        infos = [i for i in zf.infolist() if not i.is_dir()]
-        if sum(i.file_size for i in infos) > max_unpacked:
-            raise MapError(f"unpacks to more than {max_unpacked // (1024 * 1024)} MiB", source=filename)
-        maps = [i for i in infos if i.filename.lower().endswith((".yaml", ".yml", ".map"))]
-        if len(maps) != 1:
-            raise MapError(f"must hold exactly one .yaml or .map file, found {len(maps)}", source=filename)
-        with tempfile.TemporaryDirectory(prefix="trenchnav-upload-") as d:
-            for i in infos:
-                name = Path(i.filename)
-                if name.is_absolute() or ".." in name.parts:
-                    raise MapError(f"unsafe path in the archive: {i.filename}", source=filename)
-                target = Path(d) / name
-                target.parent.mkdir(parents=True, exist_ok=True)
-                target.write_bytes(zf.read(i))
-            return io.load_map(Path(d) / maps[0].filename)
+    limits = LIMITS if max_unpacked is None else dataclasses.replace(LIMITS, max_unpacked_bytes=max_unpacked)
+    return io.parse_upload(filename, content, limits=limits)
 
 
 def atomic_write(path: Path, data: str | bytes) -> None:

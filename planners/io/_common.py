@@ -17,28 +17,30 @@ import numpy as np
 import yaml
 
 from planners.grid import MapError
+from planners.limits import LIMITS, InputLimits
+from planners.safe_yaml import HardenedLoader, YamlInputError, compose, short_repr
 
-#: Files larger than this are rejected before they are read (documented in maps/README.md).
-MAX_FILE_BYTES = 64 * 1024 * 1024
-
-_Loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+#: Files larger than this are rejected before they are read (`InputLimits.max_file_bytes`, maps/README.md).
+MAX_FILE_BYTES = LIMITS.max_file_bytes
 
 
 class YamlDoc:
     """A YAML document whose top level is a mapping; keeps each value, its node and its 1-based line.
 
     Lines come from the nodes' marks (``yaml`` compose step), so errors can point at the offending key.
-    Duplicate top-level keys are an error (PyYAML would silently keep the last one)."""
+    Duplicate top-level keys are an error (PyYAML would silently keep the last one). Parsed with
+    `planners.safe_yaml.HardenedLoader`: anchors, aliases and deep nesting are refused before anything is
+    built."""
 
-    def __init__(self, text: str, source: str):
+    def __init__(self, text: str, source: str, limits: InputLimits | None = None):
         self.source = source
         self.text = text
         self.values: dict[str, Any] = {}
         self.nodes: dict[str, yaml.Node] = {}
         self.lines: dict[str, int] = {}
-        loader = _Loader(text)
+        loader = HardenedLoader(text, max_depth=(limits or LIMITS).max_yaml_depth)
         try:
-            root = loader.get_single_node()
+            root = compose(loader)
             if root is None:
                 raise MapError("the file is empty", source=source)
             if not isinstance(root, yaml.MappingNode):
@@ -52,6 +54,8 @@ class YamlDoc:
                 if not isinstance(key_node, yaml.ScalarNode):
                     raise MapError("keys must be plain names", source=source, line=line)
                 key = str(key_node.value)
+                if len(key) > 64:
+                    raise MapError(f"unknown key {short_repr(key)}", source=source, line=line)
                 if key in self.values:
                     raise MapError(
                         f"duplicate key (first on line {self.lines[key]})",
@@ -62,7 +66,9 @@ class YamlDoc:
                 self.nodes[key] = value_node
                 self.lines[key] = line
                 self.values[key] = loader.construct_object(value_node, deep=True)
-        except yaml.YAMLError as e:
+        except YamlInputError as e:
+            raise MapError(e.detail, source=source, line=e.line) from None
+        except yaml.YAMLError as e:  # from constructing a value (e.g. an unknown tag)
             mark = getattr(e, "problem_mark", None) or getattr(e, "context_mark", None)
             problem = getattr(e, "problem", None) or str(e).splitlines()[0]
             raise MapError(
@@ -75,7 +81,7 @@ class YamlDoc:
         return key in self.values
 
     def construct(self, node: yaml.Node) -> Any:
-        """The Python value of a sub-node (safe types only)."""
+        """The Python value of a sub-node (safe types only; the node was checked by the hardened loader)."""
         return yaml.constructor.SafeConstructor().construct_object(node, deep=True)
 
     def line(self, key: str) -> int | None:
@@ -108,7 +114,7 @@ def read_float(
 ) -> float:
     """`v` as a finite float; `err(message)` builds the MapError."""
     if not is_number(v):
-        raise err(f"must be a number, got {v!r}")
+        raise err(f"must be a number, got {short_repr(v)}")
     f = float(v)
     if not math.isfinite(f):
         raise err(f"must be a finite number, got {f}")
@@ -126,17 +132,17 @@ def read_cell(v: Any, err: Any) -> tuple[int, int]:
         and len(v) == 2
         and all(isinstance(c, int) and not isinstance(c, bool) for c in v)
     ):
-        raise err(f"must be a cell [x, y] of two integers, got {v!r}")
+        raise err(f"must be a cell [x, y] of two integers, got {short_repr(v)}")
     return int(v[0]), int(v[1])
 
 
 def read_origin(v: Any, err: Any) -> tuple[float, float, float]:
     """`v` as [x, y] or [x, y, yaw] finite numbers (metres, metres, radians)."""
     if not (isinstance(v, list | tuple) and len(v) in (2, 3) and all(is_number(c) for c in v)):
-        raise err(f"must be [x, y] or [x, y, yaw] numbers, got {v!r}")
+        raise err(f"must be [x, y] or [x, y, yaw] numbers, got {short_repr(v)}")
     vals = [float(c) for c in v] + ([0.0] if len(v) == 2 else [])
     if not all(math.isfinite(c) for c in vals):
-        raise err(f"must be finite numbers, got {v!r}")
+        raise err(f"must be finite numbers, got {short_repr(v)}")
     return vals[0], vals[1], vals[2]
 
 

@@ -25,17 +25,24 @@ MovingAI maps have no start or goal. We take the first problem of a sibling scen
 from __future__ import annotations
 
 import os
+import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from planners.grid import MAX_CELLS, Cell, GridMap, MapError
+from planners.grid import Cell, GridMap, MapError
+from planners.limits import InputLimits, check_size
+from planners.text import short_repr
 
 from ._common import MAX_FILE_BYTES, first_last_free, read_limited
 
 PASSABLE = b".GS"
+
+
+class MapWarning(UserWarning):
+    """A one-line note about a map that loaded anyway (e.g. a sibling `.scen` that could not be used)."""
 
 
 @dataclass(frozen=True)
@@ -52,16 +59,25 @@ class Scenario:
     line: int  # 1-based line in the .scen file
 
 
-def parse_map(data: bytes, source: str, name: str) -> GridMap:
-    """Parse `.map` bytes into a GridMap whose start/goal are the first and last free cells."""
-    lines = data.splitlines()
+def parse_header(data: bytes, source: str, limits: InputLimits | None = None) -> tuple[int, int, int, int]:
+    """The header of `.map` bytes: (height, width, byte offset of the first row, its 1-based line).
+
+    Reads only the header lines, so it works on a prefix of the file; the size is checked against
+    `limits` (cells and memory) here, before any row is looked at."""
     header: dict[str, str] = {}
-    i = 0
+    lines_at: dict[str, int] = {}
+    pos, lineno = 0, 0
     while True:
-        if i >= len(lines):
-            raise MapError("no `map` line after the header", source=source, line=i, field="map")
-        text = lines[i].strip().decode("ascii", errors="replace")
-        i += 1
+        if pos >= len(data) or lineno >= 64:
+            raise MapError("no `map` line after the header", source=source, line=max(lineno, 1), field="map")
+        nl = data.find(b"\n", pos)
+        end = len(data) if nl < 0 else nl
+        raw = data[pos:end]
+        pos = end + 1
+        lineno += 1
+        if lineno == 1 and raw.startswith(b"\xef\xbb\xbf"):
+            raw = raw[3:]
+        text = raw.strip().decode("ascii", errors="replace")
         if not text:
             continue
         if text == "map":
@@ -69,13 +85,13 @@ def parse_map(data: bytes, source: str, name: str) -> GridMap:
         key, _, value = text.partition(" ")
         if key not in ("type", "height", "width"):
             raise MapError(
-                f"unexpected header line {text[:40]!r} (expected type, height, width, map)",
+                f"unexpected header line {short_repr(text, 40)} (expected type, height, width, map)",
                 source=source,
-                line=i,
+                line=lineno,
                 field="header",
             )
         header[key] = value.strip()
-        header[f"{key}_line"] = str(i)
+        lines_at[key] = lineno
     if "type" not in header:
         raise MapError("missing `type` line", source=source, line=1, field="type")
     dims = {}
@@ -83,38 +99,41 @@ def parse_map(data: bytes, source: str, name: str) -> GridMap:
         if key not in header:
             raise MapError("missing header line", source=source, field=key)
         try:
-            dims[key] = int(header[key])
+            dims[key] = int(header[key]) if len(header[key]) <= 20 else 0
         except ValueError:
             dims[key] = 0
         if dims[key] <= 0:
             raise MapError(
-                f"must be a positive integer, got {header[key]!r}",
+                f"must be a positive integer, got {short_repr(header[key])}",
                 source=source,
-                line=int(header[f"{key}_line"]),
+                line=lines_at[key],
                 field=key,
             )
     h, w = dims["height"], dims["width"]
-    if h * w > MAX_CELLS:
+    too_big = check_size(w, h, limits)
+    if too_big:
+        raise MapError(too_big, source=source, line=lines_at["height"], field="height")
+    return h, w, pos, lineno + 1
+
+
+def parse_map(data: bytes, source: str, name: str, limits: InputLimits | None = None) -> GridMap:
+    """Parse `.map` bytes into a GridMap whose start/goal are the first and last free cells."""
+    h, w, offset, first_line = parse_header(data, source, limits)
+    lines = data[offset:].splitlines()
+    if len(lines) < h:
         raise MapError(
-            f"map of {w}x{h} cells exceeds the limit of {MAX_CELLS} cells",
+            f"expected {h} rows after `map`, the file has {len(lines)}",
             source=source,
-            line=int(header["height_line"]),
-            field="height",
-        )
-    if len(lines) - i < h:
-        raise MapError(
-            f"expected {h} rows after `map`, the file has {len(lines) - i}",
-            source=source,
-            line=len(lines),
+            line=first_line - 1 + len(lines),
             field="map",
         )
-    rows = lines[i : i + h]
+    rows = lines[:h]
     for r, row in enumerate(rows):
         if len(row) != w:
             raise MapError(
                 f"row {r + 1} has {len(row)} characters, expected width {w}",
                 source=source,
-                line=i + r + 1,
+                line=first_line + r,
                 field="map",
             )
     chars = np.frombuffer(b"".join(rows), dtype=np.uint8).reshape(h, w)
@@ -133,10 +152,19 @@ def load_movingai(path: str | os.PathLike, *, max_bytes: int = MAX_FILE_BYTES) -
 
 
 def with_scen_endpoints(gm: GridMap, map_path: Path) -> GridMap:
-    """Set start/goal to the first problem of `map_path`'s sibling scenario file, if any fits."""
+    """Set start/goal to the first problem of `map_path`'s sibling scenario file, if any fits.
+
+    A scenario file that cannot be read or whose first problem is malformed does not stop the map from
+    loading: the fallback start and goal stay, and a one-line `MapWarning` says why."""
     for scen in (map_path.with_name(map_path.name + ".scen"), map_path.with_suffix(".scen")):
         if scen.is_file():
-            p = next(iter_scen(read_limited(scen).decode("utf-8", errors="replace"), str(scen)), None)
+            try:
+                p = next(iter_scen(read_limited(scen).decode("utf-8", errors="replace"), str(scen)), None)
+            except MapError as e:
+                warnings.warn(
+                    f"{e}; using the first and last free cells as start and goal", MapWarning, stacklevel=2
+                )
+                break
             if p is not None:
                 ok = all(gm.in_bounds(*c) and gm.cells[c[1], c[0]] == Cell.FREE for c in (p.start, p.goal))
                 if ok and (p.width, p.height) == (gm.width, gm.height):
@@ -174,13 +202,13 @@ def iter_scen(text: str, src: str) -> Iterator[Scenario]:
                 vals[key] = int(part)
             except ValueError:
                 raise MapError(
-                    f"must be an integer, got {part!r}", source=src, line=lineno, field=key
+                    f"must be an integer, got {short_repr(part)}", source=src, line=lineno, field=key
                 ) from None
         try:
             optimal = float(parts[8])
         except ValueError:
             raise MapError(
-                f"must be a number, got {parts[8]!r}", source=src, line=lineno, field="optimal"
+                f"must be a number, got {short_repr(parts[8])}", source=src, line=lineno, field="optimal"
             ) from None
         w, h = vals["width"], vals["height"]
         for key, lim in (("start_x", w), ("start_y", h), ("goal_x", w), ("goal_y", h)):

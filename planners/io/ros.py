@@ -38,11 +38,16 @@ from __future__ import annotations
 
 import io
 import os
+import re
+import struct
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
-from planners.grid import MAX_CELLS, Cell, GridMap, MapError
+from planners.grid import Cell, GridMap, MapError
+from planners.limits import InputLimits, check_size
+from planners.text import one_line, short_repr
 
 from ._common import (
     MAX_FILE_BYTES,
@@ -63,10 +68,48 @@ OCCUPIED_PIXEL, FREE_PIXEL, UNKNOWN_PIXEL = 0, 254, 205
 SAVER_OCCUPIED_THRESH, SAVER_FREE_THRESH = 0.65, 0.196
 
 
+#: `open_image(image) -> (bytes, name)`: the image's bytes and the name errors give it. Raises MapError.
+ImageOpener = Callable[[str], tuple[bytes, str]]
+
+
+def disk_opener(base_dir: Path, max_bytes: int = MAX_FILE_BYTES) -> ImageOpener:
+    """Open `image:` as a file relative to `base_dir` (or absolute): the CLI reading the operator's own files."""
+
+    def open_image(image: str) -> tuple[bytes, str]:
+        img_path = Path(image) if os.path.isabs(image) else base_dir / image
+        if not img_path.is_file():
+            raise MapError(
+                f"image file {short_repr(str(img_path), 200)} not found (it is relative to the YAML's directory)",
+                field="image",
+            )
+        try:
+            size = img_path.stat().st_size
+            if size > max_bytes:
+                raise MapError(
+                    f"image file of {size} bytes exceeds the limit of {max_bytes} bytes", field="image"
+                )
+            return img_path.read_bytes(), str(img_path)
+        except OSError as e:
+            raise MapError(
+                f"cannot read image {short_repr(str(img_path), 200)}: {e.strerror}", field="image"
+            ) from None
+
+    return open_image
+
+
 def parse(
-    doc: YamlDoc, base_dir: Path | None, default_name: str, *, max_bytes: int = MAX_FILE_BYTES
+    doc: YamlDoc,
+    base_dir: Path | None,
+    default_name: str,
+    *,
+    max_bytes: int = MAX_FILE_BYTES,
+    limits: InputLimits | None = None,
+    open_image: ImageOpener | None = None,
 ) -> GridMap:
-    """Build a validated GridMap from a parsed map_server YAML (a mapping with an `image` key)."""
+    """Build a validated GridMap from a parsed map_server YAML (a mapping with an `image` key).
+
+    The image is read through `open_image` (`planners.io.archive` keeps it inside a zip), else from disk
+    relative to `base_dir` (`disk_opener`)."""
     src = doc.source
     for key in REQUIRED:
         doc.require(
@@ -78,36 +121,37 @@ def parse(
 
     image = doc.values["image"]
     if not isinstance(image, str) or not image:
-        raise doc.error("image", f"must be an image file name, got {image!r}")
+        raise doc.error("image", f"must be an image file name, got {short_repr(image)}")
     resolution = read_float(doc.values["resolution"], err("resolution"), positive=True)
     origin = read_origin(doc.values["origin"], err("origin"))
     negate = doc.values["negate"]
     if negate not in (0, 1) or isinstance(negate, float):
-        raise doc.error("negate", f"must be 0 or 1, got {negate!r}")
+        raise doc.error("negate", f"must be 0 or 1, got {short_repr(negate)}")
     occ_th = read_float(doc.values["occupied_thresh"], err("occupied_thresh"), lo=0.0, hi=1.0)
     free_th = read_float(doc.values["free_thresh"], err("free_thresh"), lo=0.0, hi=1.0)
     if free_th > occ_th:
         raise doc.error("free_thresh", f"must not exceed occupied_thresh ({occ_th}), got {free_th}")
     mode = doc.values.get("mode", "trinary")
     if mode not in MODES:
-        raise doc.error("mode", f"must be one of {', '.join(MODES)}, got {mode!r}")
+        raise doc.error("mode", f"must be one of {', '.join(MODES)}, got {short_repr(mode)}")
     name = doc.values.get("name", default_name)
     if not isinstance(name, str):
-        raise doc.error("name", f"must be text, got {name!r}")
+        raise doc.error("name", f"must be text, got {short_repr(name)}")
 
-    if base_dir is None:
-        raise doc.error(
-            "image",
-            f"a ROS map YAML refers to the image file {image!r}, which cannot be resolved "
-            "from an in-memory upload: load the YAML from disk next to its image",
-        )
-    img_path = Path(image) if os.path.isabs(image) else base_dir / image
-    if not img_path.is_file():
-        raise doc.error(
-            "image", f"image file {str(img_path)!r} not found (it is relative to the YAML's directory)"
-        )
+    if open_image is None:
+        if base_dir is None:
+            raise doc.error(
+                "image",
+                f"a ROS map YAML refers to the image file {short_repr(image)}, which cannot be resolved "
+                "from an in-memory upload: upload a .zip holding the YAML and its image",
+            )
+        open_image = disk_opener(base_dir, max_bytes)
+    try:
+        data, img_name = open_image(image)
+    except MapError as e:
+        raise doc.error("image", e.detail) from None
     occupancy = read_occupancy(
-        img_path,
+        data,
         mode=mode,
         negate=bool(negate),
         occupied_thresh=occ_th,
@@ -115,8 +159,11 @@ def parse(
         max_bytes=max_bytes,
         source=src,
         line=doc.line("image"),
+        name=img_name,
+        limits=limits,
     )
     cells = occupancy_to_cells(occupancy)[::-1]  # image row 0 is the top
+    del occupancy
     cells = np.ascontiguousarray(cells)
     start, goal = first_last_free(cells, src)
     if "start" in doc:
@@ -131,8 +178,27 @@ def parse(
     return gm
 
 
+def image_header_size(data: bytes) -> tuple[int, int, int] | None:
+    """(width, height, bands) from a PNG's IHDR or a PNM's (P1-P6) header, read by hand, so that the cell and
+    memory limits are checked before Pillow looks at the image (and before its own decompression-bomb
+    check). None for other formats (Pillow reads their header; its bomb check is then caught)."""
+    if data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) >= 26 and data[12:16] == b"IHDR":
+        w, h = struct.unpack(">II", data[16:24])
+        bands = {0: 1, 2: 3, 3: 3, 4: 2, 6: 4}.get(data[25], 4)
+        return w, h, bands
+    m = _PNM_HEAD.match(data[:4096])
+    if m:
+        kind = m.group(1)[1:2]
+        bands = 3 if kind in b"36" else 1
+        return int(m.group(2)), int(m.group(3)), bands
+    return None
+
+
+_PNM_HEAD = re.compile(rb"\A(P[1-6])(?:\s+|#[^\n]*\n)+([0-9]{1,12})(?:\s+|#[^\n]*\n)+([0-9]{1,12})")
+
+
 def read_occupancy(
-    img_path: Path,
+    img: bytes | Path,
     *,
     mode: str,
     negate: bool,
@@ -141,35 +207,59 @@ def read_occupancy(
     max_bytes: int = MAX_FILE_BYTES,
     source: str = "",
     line: int | None = None,
+    name: str | None = None,
+    limits: InputLimits | None = None,
 ) -> np.ndarray:
     """map_server's occupancy values (int16: -1 unknown, 0..100) of an image, in IMAGE row order (top first).
 
-    Steps 1-4 of the module docstring, vectorised over the whole image."""
-    from PIL import Image, UnidentifiedImageError
+    Steps 1-4 of the module docstring, vectorised over the whole image. `img` is the image's bytes (or a
+    path); `name` is what errors call it. The size is checked against `limits` before decoding, and every
+    decoding failure is a one-line MapError."""
+    from PIL import Image
+
+    if isinstance(img, Path | str):
+        name = name or str(img)
+        img = disk_opener(Path("."), max_bytes)(str(img))[0]
+    shown = short_repr(name or "image", 200)
 
     def fail(msg: str) -> MapError:
         return MapError(msg, source=source, line=line, field="image")
 
-    size = img_path.stat().st_size
-    if size > max_bytes:
-        raise fail(f"image file of {size} bytes exceeds the limit of {max_bytes} bytes")
+    if len(img) > max_bytes:
+        raise fail(f"image {shown} of {len(img)} bytes exceeds the limit of {max_bytes} bytes")
+    head = image_header_size(img)
+    if head is not None:
+        too_big = check_size(head[0], head[1], limits, image_bands=head[2])
+        if too_big:
+            raise fail(f"image {shown}: {too_big}")
     try:
-        im = Image.open(img_path)  # lazy: reads the header only
-    except (UnidentifiedImageError, OSError) as e:
-        raise fail(f"cannot read image {str(img_path)!r}: {e}") from None
+        im = Image.open(io.BytesIO(img))  # lazy: reads the header only
+    except Image.DecompressionBombError as e:
+        raise fail(f"image {shown}: {e}") from None
+    except (
+        Exception
+    ) as e:  # Pillow raises many kinds for a bad header (OSError, ValueError, SyntaxError, ...)
+        raise fail(f"cannot read image {shown}: {one_line(str(e))[:160]}") from None
     with im:
         w, h = im.size
-        if w * h > MAX_CELLS:
-            raise fail(f"image of {w}x{h} pixels exceeds the limit of {MAX_CELLS} cells")
-        if im.mode == "1":
-            im = im.convert("L")
-        elif im.mode == "P":
-            im = im.convert("RGBA" if "transparency" in im.info else "RGB")
-        elif im.mode == "LA":  # SDL_image, which map_server uses, expands grey+alpha to RGBA
-            im = im.convert("RGBA")
-        if im.mode not in ("L", "RGB", "RGBA"):
-            raise fail(f"unsupported image mode {im.mode!r} (use 8-bit grey, RGB or RGBA)")
-        a = np.asarray(im, dtype=np.float64)
+        too_big = check_size(w, h, limits, image_bands=len(im.getbands()))
+        if too_big:
+            raise fail(f"image {shown}: {too_big}")
+        try:
+            im.load()
+            if im.mode == "1":
+                im = im.convert("L")
+            elif im.mode == "P":
+                im = im.convert("RGBA" if "transparency" in im.info else "RGB")
+            elif im.mode == "LA":  # SDL_image, which map_server uses, expands grey+alpha to RGBA
+                im = im.convert("RGBA")
+            if im.mode not in ("L", "RGB", "RGBA"):
+                raise fail(f"unsupported image mode {im.mode!r} (use 8-bit grey, RGB or RGBA)")
+            a = np.asarray(im, dtype=np.float64)
+        except MapError:
+            raise
+        except Exception as e:  # truncated or corrupt pixel data
+            raise fail(f"cannot read image {shown}: {one_line(str(e))[:160]}") from None
     has_alpha = a.ndim == 3 and a.shape[2] == 4
     if a.ndim == 2:
         avg = a

@@ -28,7 +28,9 @@ import string
 import numpy as np
 import yaml
 
-from planners.grid import MAX_CELLS, Cell, DynamicObstacle, GridMap, MapError
+from planners.grid import Cell, DynamicObstacle, GridMap, MapError
+from planners.limits import InputLimits, check_size
+from planners.text import short_repr
 
 from ._common import (
     YamlDoc,
@@ -55,12 +57,15 @@ _BAD = 255  # look-up table value for "not in the legend"
 
 
 # ================================================================================================ reading
-def parse(doc: YamlDoc, default_name: str) -> GridMap:
+def parse(doc: YamlDoc, default_name: str, limits: InputLimits | None = None) -> GridMap:
     """Build a validated GridMap from a parsed YAML document that has a `grid` key."""
     src = doc.source
     for key in doc.values:
         if key not in KNOWN_KEYS:
-            raise doc.error(key, f"unknown key (known keys: {', '.join(KNOWN_KEYS)})")
+            raise doc.error(
+                key if len(key) <= 64 else short_repr(key),
+                f"unknown key (known keys: {', '.join(KNOWN_KEYS)})",
+            )
     for key in REQUIRED:
         doc.require(key, "see maps/README.md")
 
@@ -69,13 +74,13 @@ def parse(doc: YamlDoc, default_name: str) -> GridMap:
 
     name = doc.values.get("name", default_name)
     if not isinstance(name, str):
-        raise doc.error("name", f"must be text, got {name!r}")
+        raise doc.error("name", f"must be text, got {short_repr(name)}")
     resolution = read_float(doc.values["resolution"], err("resolution"), positive=True)
     origin = read_origin(doc.values["origin"], err("origin")) if "origin" in doc else (0.0, 0.0, 0.0)
     start = read_cell(doc.values["start"], err("start"))
     goal = read_cell(doc.values["goal"], err("goal"))
     legend = _parse_legend(doc)
-    cells, heights = _parse_grid(doc, legend)
+    cells, heights = _parse_grid(doc, legend, limits)
     dynamic, dyn_lines = _parse_dynamic(doc)
 
     gm = GridMap(
@@ -110,7 +115,9 @@ def _parse_legend(doc: YamlDoc) -> dict[str, tuple[Cell, float]]:
         ch = str(key_node.value) if isinstance(key_node, yaml.ScalarNode) else ""
         if len(ch) != 1 or not ch.isascii() or not ch.isprintable() or ch.isspace():
             raise doc.error(
-                "legend", f"keys must be single printable ASCII characters (quote them), got {ch!r}", line
+                "legend",
+                f"keys must be single printable ASCII characters (quote them), got {short_repr(ch)}",
+                line,
             )
         if ch in out:
             raise doc.error("legend", f"character {ch!r} is defined twice", line)
@@ -131,26 +138,29 @@ def _parse_legend(doc: YamlDoc) -> dict[str, tuple[Cell, float]]:
         else:
             raise doc.error(
                 "legend",
-                f"{ch!r} must map to free, obstacle, unknown or {{step: HEIGHT_M}}, got {kind!r}",
+                f"{ch!r} must map to free, obstacle, unknown or {{step: HEIGHT_M}}, got {short_repr(kind)}",
                 line,
             )
     return out
 
 
-def _parse_grid(doc: YamlDoc, legend: dict[str, tuple[Cell, float]]) -> tuple[np.ndarray, np.ndarray]:
+def _parse_grid(
+    doc: YamlDoc, legend: dict[str, tuple[Cell, float]], limits: InputLimits | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Rows (top first) -> cells/heights in our frame (row 0 at the bottom)."""
     node = doc.nodes["grid"]
     rows, lines, cols = _grid_rows(doc, node)
     if not rows or not rows[0]:
         raise doc.error("grid", "is empty: give at least one row of cells")
     width = len(rows[0])
+    too_big = check_size(width, len(rows), limits)
+    if too_big:
+        raise doc.error("grid", too_big)
     for i, row in enumerate(rows):
         if len(row) != width:
             raise doc.error(
                 "grid", f"ragged rows: row {i + 1} has {len(row)} cells, the first row has {width}", lines[i]
             )
-    if len(rows) * width > MAX_CELLS:
-        raise doc.error("grid", f"map of {width}x{len(rows)} cells exceeds the limit of {MAX_CELLS} cells")
     kind_lut = np.full(256, _BAD, dtype=np.uint8)
     height_lut = np.zeros(256, dtype=np.float64)
     for ch, (kind, h) in legend.items():
@@ -205,7 +215,7 @@ def _grid_rows(doc: YamlDoc, node: yaml.Node) -> tuple[list[str], list[int | Non
         for item in node.value:
             if not (isinstance(item, yaml.ScalarNode) and item.tag.endswith(":str")):
                 raise MapError(
-                    f"each row must be a string, got {item.value!r}",
+                    f"each row must be a string, got {short_repr(doc.construct(item))}",
                     source=doc.source,
                     line=item.start_mark.line + 1,
                     field="grid",
@@ -240,7 +250,7 @@ def _parse_dynamic(doc: YamlDoc) -> tuple[list[DynamicObstacle], dict[str, int]]
         for key in item:
             if key not in DYNAMIC_KEYS:
                 raise MapError(
-                    f"unknown key {key!r} (known: {', '.join(DYNAMIC_KEYS)})",
+                    f"unknown key {short_repr(key)} (known: {', '.join(DYNAMIC_KEYS)})",
                     source=doc.source,
                     line=line,
                     field=where,
@@ -250,7 +260,7 @@ def _parse_dynamic(doc: YamlDoc) -> tuple[list[DynamicObstacle], dict[str, int]]
                 raise MapError("missing required key", source=doc.source, line=line, field=f"{where}.{key}")
         path = item["path"]
         if not (isinstance(path, list) and all(isinstance(p, list) and len(p) == 2 for p in path)):
-            raise err("path")(f"must be a list of [x, y] points in grid units, got {path!r}")
+            raise err("path")(f"must be a list of [x, y] points in grid units, got {short_repr(path)}")
         pts = [(read_float(p[0], err("path")), read_float(p[1], err("path"))) for p in path]
         speed = read_float(item["speed"], err("speed"))
         radius = read_float(item["radius"], err("radius"))
