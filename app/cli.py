@@ -11,6 +11,7 @@ import argparse
 import importlib
 import pkgutil
 import sys
+import warnings
 
 from planners.grid import MapError
 from planners.params import ParamError
@@ -48,6 +49,8 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "_run", None):
         parser.print_help()
         return 2
+    shown = warnings.showwarning
+    warnings.showwarning = _one_line_warning(args.command)
     try:
         return int(args._run(args) or 0)
     except (MapError, ParamError, UserError) as e:
@@ -55,6 +58,17 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except BrokenPipeError:
         return 0
+    finally:
+        warnings.showwarning = shown
+
+
+def _one_line_warning(command: str):
+    """Warnings (e.g. `planners.io.MapWarning`: a sibling .scen that could not be used) as one stderr line."""
+
+    def show(message, category, filename, lineno, file=None, line=None) -> None:
+        print(f"trenchnav {command}: warning: {' '.join(str(message).split())}", file=file or sys.stderr)
+
+    return show
 
 
 if __name__ == "__main__":

@@ -50,7 +50,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from numba import njit, objmode
 
 from .astar import finish
 from .base import PlanResult, register
@@ -64,12 +64,26 @@ from .search_kernel import ensure_compiled
 OPEN, CLOSED = 1, 2
 
 
+#: The wall clock is read every this many expansions (each expansion scans every corner, so this is cheap).
+CLOCK_EVERY = 16
+
+
 @dataclass(frozen=True)
 class VisGraphConfig:
     taut: bool = param(
         True,
         source="exact: every interior vertex of a shortest path is taut (tests compare on and off)",
         help="expand only taut turns around corners and edges tangent at their target corner",
+    )
+    time_budget_ms: float = param(
+        60_000.0,
+        lo=0.0,
+        hi=3_600_000.0,
+        unit="ms",
+        source="issue 11: a random 1024 x 1024 map ran over 120 s; 60 s is above every measured reference run "
+        "(random512-40-5: 36 s) so the results of docs/global_planning.md stay as they are",
+        help="wall-time budget of the search (0 = none); checked every 16 expansions; when it runs out the "
+        "result is found=false with metrics['budget_exhausted'] = true",
     )
 
 
@@ -179,9 +193,17 @@ def _taut(ax, ay, bx, by, qx, qy) -> bool:
 
 
 @njit(cache=True)
-def _search(blocked, px, py, qx, qy, taut):
+def _now() -> float:
+    with objmode(t="float64"):
+        t = time.perf_counter()
+    return t
+
+
+@njit(cache=True)
+def _search(blocked, px, py, qx, qy, taut, deadline):
     """A* over the visibility graph; node 0 = start, 1 = goal, 2.. = corners (see module docstring).
-    Returns (found, parent, g, expanded, generated)."""
+    `deadline` is a `time.perf_counter()` value (inf: none), read every `CLOCK_EVERY` expansions.
+    Returns (found, parent, g, expanded, generated, out_of_time)."""
     n = px.shape[0]
     state = np.zeros(n, np.uint8)
     g = np.empty(n, np.float64)
@@ -197,7 +219,12 @@ def _search(blocked, px, py, qx, qy, taut):
     generated = 1
     expanded = 0
     found = False
+    out_of_time = False
+    timed = deadline < math.inf
     while size > 0:
+        if timed and expanded % CLOCK_EVERY == 0 and _now() >= deadline:
+            out_of_time = True
+            break
         u, gu, size = pop(h, hk, pos, shift, size)
         state[u] |= CLOSED
         expanded += 1
@@ -237,7 +264,7 @@ def _search(blocked, px, py, qx, qy, taut):
             state[v] = sv | OPEN
             seq += 1
             generated += 1
-    return found, parent, g, expanded, generated
+    return found, parent, g, expanded, generated, out_of_time
 
 
 # ------------------------------------------------------------------------------------------ cells of a path
@@ -247,29 +274,34 @@ def _warm_up() -> None:
     b = np.zeros((3, 3), dtype=bool)
     b[1, 1] = True
     x, y, qx, qy = convex_corners(b)
-    _search(b, np.r_[0.0, 2.0, x], np.r_[0.0, 2.0, y], np.r_[0.0, 0.0, qx], np.r_[0.0, 0.0, qy], True)
+    args = (b, np.r_[0.0, 2.0, x], np.r_[0.0, 2.0, y], np.r_[0.0, 0.0, qx], np.r_[0.0, 0.0, qy], True)
+    _search(*args, math.inf)
+    _search(*args, time.perf_counter() + 60.0)
     polyline_cells(b, np.array([[0.0, 0.0], [0.5, 1.5], [2.0, 2.0]]))
 
 
-def visgraph_path(blocked: np.ndarray, start, goal, taut: bool = True):
-    """The shortest path's vertices (float (k, 2)), its length, expanded and generated (no map, no checks:
-    for callers that have a blocked mask; `VisGraph.plan` is the planner)."""
+def visgraph_path(blocked: np.ndarray, start, goal, taut: bool = True, time_budget_ms: float = 0.0):
+    """The shortest path's vertices (float (k, 2)), its length, expanded, generated and whether the time
+    budget ran out (no map, no checks: for callers that have a blocked mask; `VisGraph.plan` is the
+    planner). `time_budget_ms` 0 = no budget; the budget counts from this call."""
+    t0 = time.perf_counter()
     if tuple(start) == tuple(goal):
-        return np.array([start], dtype=np.float64), 0.0, 1, 1
+        return np.array([start], dtype=np.float64), 0.0, 1, 1, False
     b = np.ascontiguousarray(blocked, dtype=np.bool_)
     x, y, qx, qy = convex_corners(b)
     px = np.concatenate(([float(start[0]), float(goal[0])], x))
     py = np.concatenate(([float(start[1]), float(goal[1])], y))
     qxa = np.concatenate(([0.0, 0.0], qx))
     qya = np.concatenate(([0.0, 0.0], qy))
-    found, parent, g, expanded, generated = _search(b, px, py, qxa, qya, bool(taut))
+    deadline = t0 + time_budget_ms / 1e3 if time_budget_ms > 0 else math.inf
+    found, parent, g, expanded, generated, out_of_time = _search(b, px, py, qxa, qya, bool(taut), deadline)
     if not found:
-        return np.zeros((0, 2)), math.inf, int(expanded), int(generated)
+        return np.zeros((0, 2)), math.inf, int(expanded), int(generated), bool(out_of_time)
     nodes = [1]
     while parent[nodes[-1]] != -1:
         nodes.append(int(parent[nodes[-1]]))
     nodes.reverse()
-    return np.stack([px[nodes], py[nodes]], axis=1), float(g[1]), int(expanded), int(generated)
+    return np.stack([px[nodes], py[nodes]], axis=1), float(g[1]), int(expanded), int(generated), False
 
 
 @register("visgraph", VisGraphConfig, "exact any-angle shortest path: A* over the corner visibility graph")
@@ -282,8 +314,14 @@ class VisGraph:
         _warm_up()
         t0 = time.perf_counter()
         pg = planning_grid(gm, start, goal)
-        path, cost, expanded, generated = visgraph_path(pg.blocked, pg.start, pg.goal, self.config.taut)
+        budget = self.config.time_budget_ms
+        remaining = max(budget - (time.perf_counter() - t0) * 1e3, 1e-3) if budget > 0 else 0.0
+        path, cost, expanded, generated, out_of_time = visgraph_path(
+            pg.blocked, pg.start, pg.goal, self.config.taut, remaining
+        )
         found = len(path) > 0
         cells = polyline_cells(pg.blocked, path) if found else np.zeros((0, 2), np.int64)
         elapsed = (time.perf_counter() - t0) * 1e3
-        return finish(self.name, gm, pg, found, cells, path, cost, expanded, generated, None, elapsed)
+        result = finish(self.name, gm, pg, found, cells, path, cost, expanded, generated, None, elapsed)
+        result.metrics["budget_exhausted"] = out_of_time
+        return result

@@ -94,14 +94,16 @@ def test_plan_bad_input_is_one_line_exit_2(args, needle):
     assert len(lines) == 1 and needle in lines[0] and "Traceback" not in p.stderr
 
 
-def test_plan_no_path_exits_0_with_found_false(tmp_path):
+def test_plan_no_path_exits_3_with_found_false(tmp_path):
     m = tmp_path / "walled.yaml"
     m.write_text(
         'name: walled\nresolution: 1.0\nstart: [0, 0]\ngoal: [4, 0]\nlegend:\n  ".": free\n  "#": obstacle\n'
         "grid: |\n  ..#..\n  ..#..\n"
     )
-    out = json.loads(run("plan", str(m), "--json").stdout)
+    out = json.loads(run("plan", str(m), "--json", check_rc=3).stdout)  # 3: no path (plan --help)
     assert out["found"] is False and out["path"] == []
+    assert "found: no" in run("plan", str(m), check_rc=3).stdout
+    assert "3 no path" in " ".join(run("plan", "--help").stdout.split())
 
 
 def test_plan_plot_writes_png(tmp_path):

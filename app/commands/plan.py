@@ -12,6 +12,10 @@ from planners.params import ParamError, parse_assignments
 
 NAME = "plan"
 HELP = "Plan a global path on a map with one of the registered planners."
+#: Exit status when the planner finds no path (0: a path; 2: a user error, as for every command; `cross`
+#: uses 1 for an impassable step). Documented in README.md and docs/global_planning.md.
+EXIT_NO_PATH = 3
+EPILOG = f"exit status: 0 a path was found, {EXIT_NO_PATH} no path, 2 bad input (one line on stderr)"
 
 
 def parse_xy(text: str, field: str) -> tuple[int, int]:
@@ -26,6 +30,7 @@ def parse_xy(text: str, field: str) -> tuple[int, int]:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.epilog = EPILOG
     p.add_argument("map", help="map file: our YAML, MovingAI .map, or ROS map_server YAML")
     p.add_argument(
         "--planner", default="improved", help=f"one of: {', '.join(planner_names())} (default: improved)"
@@ -71,11 +76,15 @@ def run(args: argparse.Namespace) -> int:
         sys.stdout.flush()
     else:
         _print_table(args, gm, result, s, g)
+    sys.stdout.flush()
     if args.plot:
         from app.plotting import plot_plan
 
-        plot_plan(gm, [result], args.plot, start=s, goal=g)
-    return 0
+        try:
+            plot_plan(gm, [result], args.plot, start=s, goal=g)
+        except OSError as e:
+            raise ParamError("--plot", f"cannot write {args.plot}: {e.strerror or e}") from None
+    return 0 if result.found else EXIT_NO_PATH
 
 
 def _print_table(args, gm, result, s, g) -> None:
@@ -83,6 +92,10 @@ def _print_table(args, gm, result, s, g) -> None:
     print(f"start {tuple(s)}  goal {tuple(g)}  found: {'yes' if result.found else 'no'}")
     for k in ("expanded", "generated", "length", "length_m", "turns", "turn_deg", "min_clearance", "time_ms"):
         print(f"  {k:<14} {_fmt(result.metrics.get(k))}")
+    if result.metrics.get("budget_exhausted"):
+        print(
+            "  budget         exhausted: the search stopped at its time_budget_ms (--set time_budget_ms=...)"
+        )
     if result.found:
         pts = " ".join(f"({x:.2f},{y:.2f})" for x, y in result.path)
         print(f"  path           {pts}")

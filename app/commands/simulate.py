@@ -18,7 +18,7 @@ from typing import Any
 from planners.dwa import local_planner_names, simulate
 from planners.dwa.simulate import Episode
 from planners.grid import GridMap
-from planners.params import parse_assignments
+from planners.params import ParamError, parse_assignments
 
 NAME = "simulate"
 HELP = "Drive the robot through a map: global path + DWA with unknown and moving obstacles (Fig. 9)."
@@ -64,16 +64,23 @@ def load(path: str) -> GridMap:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.seed < 0:
+        raise ParamError("--seed", f"must be an integer >= 0 (it seeds numpy's default_rng), got {args.seed}")
     gm = load(args.map)
     overrides = parse_assignments(args.sets)
     ep = simulate(gm, global_planner=args.global_planner, local=args.local, seed=args.seed, config=overrides)
-    if args.plot:
-        plot_episode(gm, ep, args.plot)
+    # The result first: a --plot that cannot be written must not lose it.
     if args.json:
         json.dump(ep.to_json(), sys.stdout)
         sys.stdout.write("\n")
     else:
         print(summary(ep))
+    sys.stdout.flush()
+    if args.plot:
+        try:
+            plot_episode(gm, ep, args.plot)
+        except OSError as e:
+            raise ParamError("--plot", f"cannot write {args.plot}: {e.strerror or e}") from None
     return 0
 
 

@@ -26,6 +26,7 @@ import yaml
 from planners.grid import Cell, DynamicObstacle, GridMap, MapError, random_map
 from planners.io import write_atomic
 from planners.params import ParamError, as_dict, param, with_overrides
+from planners.text import short_repr
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 #: The bundled maps; they are never overwritten without an explicit confirmation.
@@ -629,7 +630,9 @@ class AppState:
         new: dict[str, dict[str, Any]] = {}
         for g, vals in data.items():
             if g not in self.param_groups:
-                return Outcome(False, f"params: unknown group {g!r}; known: {', '.join(self.param_groups)}")
+                return Outcome(
+                    False, f"params: unknown group {short_repr(g)}; known: {', '.join(self.param_groups)}"
+                )
             if not isinstance(vals, dict):
                 return Outcome(False, f"params: {g}: expected a mapping of key: value")
             try:
@@ -645,8 +648,11 @@ class AppState:
         return Outcome(True, changed=True)
 
     def import_params(self, text: str | bytes) -> Outcome:
+        """Parameters from a YAML file (read by `planners.safe_yaml`: no anchors or aliases, bounded depth)."""
+        from planners import safe_yaml
+
         try:
-            data = yaml.safe_load(text)
-        except yaml.YAMLError as e:
-            return Outcome(False, f"params: not YAML ({str(e).splitlines()[0]})")
+            data = safe_yaml.load(text)
+        except safe_yaml.YamlInputError as e:
+            return Outcome(False, f"params: not accepted ({e})")
         return self.import_params_dict(data)

@@ -15,8 +15,7 @@ import math
 from dataclasses import dataclass, fields
 from pathlib import Path
 
-import yaml
-
+from planners import safe_yaml
 from planners.params import ParamError
 
 #: The checked-in robot description (dimensions with their sources as comments).
@@ -126,10 +125,10 @@ def load_geometry(path: str | Path | None = None) -> RobotGeometry:
     """Load and validate the robot geometry (default: ``assets/robot.yaml``)."""
     p = Path(path) if path is not None else ROBOT_YAML
     try:
-        data = yaml.safe_load(p.read_text())
+        data = safe_yaml.load(p.read_text())
     except OSError as e:
         raise ParamError("robot", f"cannot read {p}: {e.strerror}") from None
-    except yaml.YAMLError as e:
+    except safe_yaml.YamlInputError as e:
         raise ParamError("robot", f"{p.name}: not valid YAML ({e})") from None
     if not isinstance(data, dict):
         raise ParamError("robot", f"{p.name}: expected a mapping of dimension names to numbers")
