@@ -9,9 +9,8 @@
   (known obstacle or impassable step), in grid units; ``None`` when the map has no obstacle.
   ``min_clearance_m`` is the same in metres.
 - ``time_ms``: wall time of search plus smoothing, in milliseconds (not including JIT compilation).
-- ``budget_exhausted`` (planners with a ``time_budget_ms`` that stop the search, e.g. ``visgraph``): True
-  when the budget ran out before the search finished, so ``found`` is False without proving there is no
-  path.
+- ``budget_exhausted`` (``visgraph``): present, and True, only when its ``time_budget_ms`` ran out before
+  the search finished, so ``found`` is False without proving there is no path.
 - ``cost``: the search's own cost G(goal) (equals ``length`` of the raw path for plain A*/Dijkstra; includes
   repulsion and crossing costs for the improved A*).
 """

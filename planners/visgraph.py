@@ -83,7 +83,7 @@ class VisGraphConfig:
         source="issue 11: a random 1024 x 1024 map ran over 120 s; 60 s is above every measured reference run "
         "(random512-40-5: 36 s) so the results of docs/global_planning.md stay as they are",
         help="wall-time budget of the search (0 = none); checked every 16 expansions; when it runs out the "
-        "result is found=false with metrics['budget_exhausted'] = true",
+        "result is found=false with metrics['budget_exhausted'] = true (the key is absent otherwise)",
     )
 
 
@@ -323,5 +323,6 @@ class VisGraph:
         cells = polyline_cells(pg.blocked, path) if found else np.zeros((0, 2), np.int64)
         elapsed = (time.perf_counter() - t0) * 1e3
         result = finish(self.name, gm, pg, found, cells, path, cost, expanded, generated, None, elapsed)
-        result.metrics["budget_exhausted"] = out_of_time
+        if out_of_time:  # only then: the other metrics are the ones every planner reports
+            result.metrics["budget_exhausted"] = True
         return result

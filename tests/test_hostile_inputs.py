@@ -253,7 +253,7 @@ def test_visgraph_budget_does_not_change_a_result_within_it():
         gm = random_map(60, 60, 0.25, seed=seed)
         free = make_planner("visgraph", {"time_budget_ms": 0}).plan(gm)
         budgeted = make_planner("visgraph", {"time_budget_ms": 600_000}).plan(gm)
-        assert budgeted.found == free.found and budgeted.metrics["budget_exhausted"] is False
+        assert budgeted.found == free.found and "budget_exhausted" not in budgeted.metrics
         assert (
             np.array_equal(budgeted.path, free.path)
             and budgeted.metrics["expanded"] == free.metrics["expanded"]
