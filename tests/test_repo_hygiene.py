@@ -56,6 +56,8 @@ ALLOWED_EXACT: dict[str, str] = {
     "/usr/bin/chromium": "where Debian's `chromium` package installs the browser; tests/browser/conftest.py "
     "falls back to it when `chromium` is not on PATH, and says so when it is missing",
     "/dev/null": "the null device (scripts/setup.sh silences pip and apt-get)",
+    "/etc/hostname": "a file every Linux machine has: tests/hostile_inputs.py names it as the target of a "
+    "ROS image path that must never be read (an upload escaping its archive)",
 }
 ALLOWED_PREFIXES: dict[str, str] = {
     "/proc/": "Linux's process pseudo-filesystem: the same on every Linux machine",

@@ -17,7 +17,6 @@ import math
 import os
 import re
 import stat
-import tempfile
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -34,6 +33,7 @@ from app.paths import MAPS_DIR, MOVINGAI_DIR
 from planners.grid import Cell, DynamicObstacle, GridMap, MapError, random_map
 from planners.io import remove_stale_temps, write_atomic
 from planners.params import ParamError, as_dict, param, with_overrides
+from planners.text import short_repr
 
 
 @dataclass(frozen=True)
@@ -134,38 +134,17 @@ def serialize_map(gm: GridMap) -> str:
     return io.dumps_yaml(gm)
 
 
-def parse_map(filename: str, content: bytes, *, max_unpacked: int = 64 * 1024 * 1024) -> GridMap:
-    """Parse an uploaded map in any format planners.io reads; raise `MapError` on bad input.
+def parse_map(filename: str, content: bytes, *, max_unpacked: int | None = None) -> GridMap:
+    """Parse an uploaded map in any format planners.io reads, a ``.zip`` included (one map file and, for a
+    ROS map, its image; read in memory, `planners.io.archive`); raise `MapError` on bad input. The limits
+    are `planners.limits.InputLimits` (`max_unpacked` overrides `max_unpacked_bytes`)."""
+    import dataclasses
 
-    A ``.zip`` holding one map file (for a ROS map: its YAML and the image it names) is unpacked into a
-    temporary directory first; its unpacked size is limited to `max_unpacked` bytes."""
     from planners import io
+    from planners.limits import LIMITS
 
-    if not filename.lower().endswith(".zip"):
-        return io.loads_map(content, name=filename)
-    import io as pyio
-    import zipfile
-
-    try:
-        zf = zipfile.ZipFile(pyio.BytesIO(content))
-    except zipfile.BadZipFile:
-        raise MapError("not a zip archive", source=filename) from None
-    with zf:
-        infos = [i for i in zf.infolist() if not i.is_dir()]
-        if sum(i.file_size for i in infos) > max_unpacked:
-            raise MapError(f"unpacks to more than {max_unpacked // (1024 * 1024)} MiB", source=filename)
-        maps = [i for i in infos if i.filename.lower().endswith((".yaml", ".yml", ".map"))]
-        if len(maps) != 1:
-            raise MapError(f"must hold exactly one .yaml or .map file, found {len(maps)}", source=filename)
-        with tempfile.TemporaryDirectory(prefix="trenchnav-upload-") as d:
-            for i in infos:
-                name = Path(i.filename)
-                if name.is_absolute() or ".." in name.parts:
-                    raise MapError(f"unsafe path in the archive: {i.filename}", source=filename)
-                target = Path(d) / name
-                target.parent.mkdir(parents=True, exist_ok=True)
-                target.write_bytes(zf.read(i))
-            return io.load_map(Path(d) / maps[0].filename)
+    limits = LIMITS if max_unpacked is None else dataclasses.replace(LIMITS, max_unpacked_bytes=max_unpacked)
+    return io.parse_upload(filename, content, limits=limits)
 
 
 def atomic_write(path: Path, data: str | bytes) -> None:
@@ -773,7 +752,9 @@ class AppState:
         new: dict[str, dict[str, Any]] = {}
         for g, vals in data.items():
             if g not in self.param_groups:
-                return Outcome(False, f"params: unknown group {g!r}; known: {', '.join(self.param_groups)}")
+                return Outcome(
+                    False, f"params: unknown group {short_repr(g)}; known: {', '.join(self.param_groups)}"
+                )
             if not isinstance(vals, dict):
                 return Outcome(False, f"params: {g}: expected a mapping of key: value")
             try:
@@ -789,8 +770,11 @@ class AppState:
         return Outcome(True, changed=True)
 
     def import_params(self, text: str | bytes) -> Outcome:
+        """Parameters from a YAML file (read by `planners.safe_yaml`: no anchors or aliases, bounded depth)."""
+        from planners import safe_yaml
+
         try:
-            data = yaml.safe_load(text)
-        except yaml.YAMLError as e:
-            return Outcome(False, f"params: not YAML ({str(e).splitlines()[0]})")
+            data = safe_yaml.load(text)
+        except safe_yaml.YamlInputError as e:
+            return Outcome(False, f"params: not accepted ({e})")
         return self.import_params_dict(data)
