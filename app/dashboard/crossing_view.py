@@ -23,6 +23,7 @@ import viser.uplot as uplot
 
 from .playback_view import FPS, Clock, sample_index
 from .robot import Robot
+from .text import md_text
 
 STRATEGIES = ("auto", "strategy-1", "strategy-2")
 OUTLINE = (20, 20, 20)
@@ -116,7 +117,7 @@ class CrossingPanel:
             self.available = True
         except Exception as e:
             self.available = False
-            gui.add_markdown(f"Obstacle crossing is unavailable: {type(e).__name__}: {e}")
+            gui.add_markdown(md_text(f"Obstacle crossing is unavailable: {type(e).__name__}: {e}"))
             return
         self.height = gui.add_slider("Step height (mm)", min=0, max=350, step=5, initial_value=100)
         self.strategy = gui.add_dropdown("Strategy", STRATEGIES, initial_value="auto")
@@ -169,9 +170,11 @@ class CrossingPanel:
 
         try:
             cls = classify(h)
-            self.class_md.content = f"**{h * 1000:.0f} mm → {cls}** (Table I; h_max = 300 mm). Simulating…"
+            self.class_md.content = (
+                f"**{h * 1000:.0f} mm → {md_text(cls)}** (Table I; h_max = 300 mm). Simulating…"
+            )
         except ValueError as e:
-            self.class_md.content = f"**{e}**"
+            self.class_md.content = f"**{md_text(e)}**"
         self._play_when_ready = play
         self._key += 1
         self.worker.submit(self._key, CrossRequest(h, self.strategy.value))
@@ -224,9 +227,9 @@ class CrossingPanel:
             res = data.get("result")
             cls = data.get("classification", "?")
             self.class_md.content = (
-                f"**{data['height'] * 1000:.0f} mm → {cls}**, strategy: "
-                f"**{data.get('strategy', '—')}** (Table I; h_max = "
-                f"{data.get('h_max', 0.3) * 1000:.0f} mm). {data['message']}."
+                f"**{data['height'] * 1000:.0f} mm → {md_text(cls)}**, strategy: "
+                f"**{md_text(data.get('strategy', '—'))}** (Table I; h_max = "
+                f"{data.get('h_max', 0.3) * 1000:.0f} mm). {md_text(data['message'])}."
             )
             if res is None:
                 self.clock = Clock()
@@ -304,9 +307,9 @@ class CrossingPanel:
                 label, desc = (
                     res.phases[k][:2] if 0 <= k < len(res.phases) else phase_caption(res.phases, self.clock.t)
                 )
-                self.caption.content = f"**({label})** {desc}"
+                self.caption.content = f"**({md_text(label)})** {md_text(desc)}"
                 self.state_md.content = (
-                    f"t = {self.clock.t:.2f} s · phase ({label}) · front flipper "
+                    f"t = {self.clock.t:.2f} s · phase ({md_text(label)}) · front flipper "
                     f"{math.degrees(front):.1f}° · rear flipper {math.degrees(rear):.1f}° · "
                     f"pitch {math.degrees(pitch):.1f}° · rear point z {tl.z_rear_point[i]:.3f} m"
                 )

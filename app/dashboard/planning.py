@@ -12,7 +12,6 @@ definitions are in `planners.metrics`; this module only formats them.
 
 from __future__ import annotations
 
-import html
 import math
 import sys
 import threading
@@ -25,6 +24,8 @@ from typing import Any, Generic, TypeVar
 from planners.base import PlanResult, make_planner
 from planners.grid import GridMap, MapError
 from planners.params import ParamError
+
+from .text import html_text
 
 Req = TypeVar("Req")
 Res = TypeVar("Res")
@@ -283,12 +284,13 @@ def status_lines(outcome: PlanOutcome | None, planners: tuple[str, ...]) -> list
 
 
 def table_html(header: list[str], rows: list[list[str]], *, table_id: str = "") -> str:
-    th = "".join(f"<th style='text-align:left;padding:2px 6px'>{html.escape(h)}</th>" for h in header)
+    """An HTML table; every header and cell is text (escaped by `html_text`), never markup."""
+    th = "".join(f"<th style='text-align:left;padding:2px 6px'>{html_text(h)}</th>" for h in header)
     body = "".join(
-        "<tr>" + "".join(f"<td style='padding:2px 6px'>{html.escape(c)}</td>" for c in r) + "</tr>"
+        "<tr>" + "".join(f"<td style='padding:2px 6px'>{html_text(c)}</td>" for c in r) + "</tr>"
         for r in rows
     )
-    ident = f" id='{html.escape(table_id)}'" if table_id else ""
+    ident = f" id='{html_text(table_id)}'" if table_id else ""
     return (
         f"<table{ident} style='border-collapse:collapse;font-size:12px'><thead><tr>{th}</tr></thead>"
         f"<tbody>{body}</tbody></table>"

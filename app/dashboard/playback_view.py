@@ -26,6 +26,7 @@ from planners.params import with_overrides
 from . import geometry as geo
 from .planning import LatestWorker, pct_text, reduction_pct, table_html
 from .robot import Robot
+from .text import clip_name, md_text
 
 LOCALS = ("dwa", "improved-dwa")
 RUN_TITLES = {"dwa": "Improved A* and traditional DWA", "improved-dwa": "Improved A* and improved DWA"}
@@ -203,7 +204,7 @@ class PlaybackPanel:
             self.available = True
         except Exception as e:
             self.available = False
-            gui.add_markdown(f"Local planning is unavailable: {type(e).__name__}: {e}")
+            gui.add_markdown(md_text(f"Local planning is unavailable: {type(e).__name__}: {e}"))
             return
         gui.add_markdown(
             "Runs the two fused planners of the paper's Table IV on the current map (global: improved "
@@ -307,21 +308,21 @@ class PlaybackPanel:
                 self.history.appendleft(
                     RunRecord(
                         self._seq,
-                        gm.name,
+                        clip_name(gm.name),
                         int(self.seed.value),
                         base,
                         {k: ep.length_grid for k, ep in eps.items()},
                         {k: ("goal" if ep.success else ep.reason) for k, ep in eps.items()},
                     )
                 )
-            header, rows = table4_rows(eps, f"{gm.name} ({gm.width} × {gm.height})")
+            header, rows = table4_rows(eps, f"{clip_name(gm.name)} ({gm.width} × {gm.height})")
             self.table.content = table_html(header, rows, table_id="table4") if rows else ""
             self.runs_md.content = "**Last runs** (path lengths, grids)\n\n" + "\n".join(
-                f"- {r.line()}" for r in self.history
+                f"- {md_text(r.line())}" for r in self.history
             )
             msgs = list(errs.values())
             self.status.content = (
-                "\n\n".join(f"**{m}**" for m in msgs)
+                "\n\n".join(f"**{md_text(m)}**" for m in msgs)
                 if msgs
                 else f"Run #{self._seq}: {len(eps)} episode(s), {dur:.1f} s simulated; playing."
             )

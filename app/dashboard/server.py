@@ -41,6 +41,7 @@ from .planning import (
     table_html,
 )
 from .state import TOOL_LABELS, AppState, Outcome, Tool, bundled_maps, is_bundled
+from .text import md_name, md_text, plain_text
 
 #: Colours of the planners' paths (RGB); the raw path is drawn in a lighter shade of the same colour.
 PATH_COLOURS: dict[str, tuple[int, int, int]] = {
@@ -75,9 +76,10 @@ def notify(client: viser.ClientHandle | None, out: Outcome, title: str = "") -> 
     """Show an outcome's message to the client that acted (errors in red)."""
     if client is None or not out.message:
         return
+    # viser shows a notification's title and body as text (not markdown): plain_text only flattens it.
     client.add_notification(
-        title or ("Done" if out.ok else "Not applied"),
-        out.message,
+        plain_text(title or ("Done" if out.ok else "Not applied")),
+        plain_text(out.message),
         color=None if out.ok else "red",
         auto_close_seconds=4.0 if out.ok else 8.0,
     )
@@ -93,7 +95,7 @@ def _guard(fn: Callable[..., Any]) -> Callable[..., Any]:
             traceback.print_exc(file=sys.stderr)
             client = getattr(event, "client", None)
             if client is not None:
-                client.add_notification("Internal error", f"{type(e).__name__}: {e}", color="red")
+                client.add_notification("Internal error", plain_text(f"{type(e).__name__}: {e}"), color="red")
 
     return wrapped
 
@@ -312,7 +314,7 @@ class Dashboard:
 
     def _confirm_overwrite(self, client: viser.ClientHandle, path: Path) -> None:
         with client.gui.add_modal("Overwrite a bundled map?") as modal:
-            client.gui.add_markdown(f"`{path.name}` is one of the bundled maps. Overwrite it?")
+            client.gui.add_markdown(f"**{md_name(path.name)}** is one of the bundled maps. Overwrite it?")
             yes = client.gui.add_button("Overwrite", color="red")
             no = client.gui.add_button("Cancel")
 
@@ -375,7 +377,7 @@ class Dashboard:
     def _legend(self) -> str:
         items = [(PLANNER_TITLES.get(n, n), self._colour(n)) for n in (BASE, IMPROVED, *self._extra)]
         return (
-            " · ".join(f"<span style='color:rgb{c}'>■</span> {t}" for t, c in items)
+            " · ".join(f"<span style='color:rgb{c}'>■</span> {md_name(t)}" for t, c in items)
             + " (solid: final path, light: raw path)"
         )
 
@@ -499,7 +501,7 @@ class Dashboard:
             )
             self._draw_dynamic(gm)
             self.info_md.content = (
-                f"**{gm.name}**: {gm.width}×{gm.height} cells, {gm.resolution:g} m/cell; "
+                f"**{md_name(gm.name)}**: {gm.width}×{gm.height} cells, {gm.resolution:g} m/cell; "
                 f"start {gm.start}, goal {gm.goal}; {len(gm.dynamic)} dynamic obstacle(s)."
             )
             self._refresh_draft_offer()
@@ -680,7 +682,7 @@ class Dashboard:
 
     def _request_plan(self) -> None:
         if not self.planner_names:
-            self.status_md.content = f"**{self.planner_error}**"
+            self.status_md.content = f"**{md_text(self.planner_error)}**"
             return
         with self.state.lock:
             version, gm = self.state.snapshot()
@@ -820,7 +822,7 @@ class Dashboard:
                 self.table.content = table_html(header, rows, table_id="metrics-table")
                 lines = status_lines(out, planners)
                 self.status_md.content = (
-                    "\n\n".join(f"**{ln}**" for ln in lines)
+                    "\n\n".join(f"**{md_text(ln)}**" for ln in lines)
                     if lines
                     else f"Both paths found; planned in {out.elapsed_ms:.1f} ms."
                 )
@@ -830,7 +832,7 @@ class Dashboard:
                     if n not in out.results and n not in out.errors and "map" not in out.errors
                 ]
                 if waiting:
-                    self.status_md.content += f"\n\nStill planning: {', '.join(waiting)}…"
+                    self.status_md.content += f"\n\nStill planning: {', '.join(map(md_name, waiting))}…"
 
     def reset_camera(self, client: viser.ClientHandle) -> None:
         """Point a client's camera back at the whole map (the crossing view moves it)."""
