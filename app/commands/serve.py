@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import errno
+import secrets
 import socket
 import sys
 import threading
@@ -15,8 +16,6 @@ from planners.params import parse_assignments, with_overrides
 
 NAME = "serve"
 HELP = "Start the browser dashboard (viser) on the bundled default map and print its URL."
-
-LOCAL_HOSTS = {"127.0.0.1", "localhost", "::1"}
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -37,6 +36,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         action="append",
         metavar="KEY=VALUE",
         help="dashboard setting (history_steps, upload_limit_kb, debounce_ms, ...)",
+    )
+    p.add_argument(
+        "--no-token",
+        action="store_true",
+        help="do not ask for the per-start access token (only with a loopback --host)",
     )
 
 
@@ -79,22 +83,31 @@ def warm_up() -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from app.dashboard.security import dashboard_url, is_loopback
     from app.dashboard.server import create_dashboard
     from app.dashboard.state import DashboardConfig, default_drafts_dir
+    from app.dashboard.text import clip_name
+    from app.errors import UserError
     from planners import io
 
+    if args.no_token and not is_loopback(args.host):
+        raise UserError(
+            f"--no-token: allowed only with a loopback --host (127.0.0.1, localhost, ::1), not {args.host}"
+        )
     config = with_overrides(DashboardConfig(), parse_assignments(args.sets))
     path = args.map or default_map_path()
     if path is not None:
         gm = io.load_map(path)
     else:
         gm = empty_map(20, 20, start=(1, 1), goal=(18, 18), name="empty")
-    if args.host not in LOCAL_HOSTS:
+    if not is_loopback(args.host):
         print(
-            f"trenchnav serve: warning: binding {args.host}: the dashboard has no authentication; anyone who "
-            "can reach this address can edit the map and files it saves",
+            f"trenchnav serve: warning: binding {args.host}: anyone who can reach this address and has the "
+            "URL with its token can edit the map and the files it saves; the connection is not encrypted "
+            "(plain http), so use this on a trusted network only",
             file=sys.stderr,
         )
+    token = None if args.no_token else secrets.token_urlsafe(32)
     check_port_free(args.host, args.port)
     threading.Thread(target=warm_up, name="jit-warm-up", daemon=True).start()
     server, dash = create_dashboard(
@@ -104,17 +117,16 @@ def run(args: argparse.Namespace) -> int:
         config=config,
         drafts_dir=args.drafts or default_drafts_dir(),
         source_path=Path(path) if path else None,
+        token=token,
     )
     if args.port and server.get_port() != args.port:  # lost a race for the port
         server.stop()
-        from app.errors import UserError
-
         raise UserError(
             f"--port: port {args.port} on {args.host} is already in use; pick another with --port"
         )
-    shown = "127.0.0.1" if args.host in ("0.0.0.0", "") else args.host
     print(
-        f"TrenchNav dashboard: http://{shown}:{server.get_port()}  (map: {gm.name}; Ctrl+C to stop)",
+        f"TrenchNav dashboard: {dashboard_url(args.host, server.get_port(), token)}  "
+        f"(map: {clip_name(gm.name)}; Ctrl+C to stop)",
         flush=True,
     )
     if dash.state.draft_pending is not None:

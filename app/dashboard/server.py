@@ -882,8 +882,15 @@ def create_dashboard(
     drafts_dir: Path | None = None,
     config: Any = None,
     source_path: Path | None = None,
+    token: str | None = None,
+    allowed_hosts: tuple[str, ...] = (),
 ) -> tuple[viser.ViserServer, Dashboard]:
-    """Start a viser server on host:port with a dashboard for `gm`. The caller checks the port first."""
+    """Start a viser server on host:port with a dashboard for `gm`. The caller checks the port first.
+
+    Access (app/dashboard/security.py): the Host and Origin checks and the anti-framing headers are always
+    on; `token` None means no token is asked for (in-process tests and benchmarks), while `trenchnav serve`
+    always passes a fresh one unless --no-token. `allowed_hosts` adds Host names besides the server's own."""
+    from .security import AccessPolicy, start_viser_server
     from .state import DashboardConfig
 
     state = AppState(
@@ -893,9 +900,11 @@ def create_dashboard(
         source_path=source_path,
         param_groups=param_groups(),
     )
-    server = viser.ViserServer(host=host, port=port, label="TrenchNav", verbose=False)
+    policy = AccessPolicy.for_bind(host, token=token, extra_hosts=allowed_hosts)
+    server = start_viser_server(policy, host=host, port=port, label="TrenchNav", verbose=False)
     try:
         dash = Dashboard(state, server)
+        dash.access = policy
     except BaseException:
         server.stop()
         raise

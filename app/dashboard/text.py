@@ -45,8 +45,10 @@ def plain_text(s: object, limit: int | None = MESSAGE_DISPLAY_CHARS) -> str:
 
 def md_text(s: object, limit: int | None = None) -> str:
     """`s` escaped for viser markdown, so that it renders as exactly its own characters, on one line."""
-    out = []
-    for ch in plain_text(s, limit):
+    t = plain_text(s, limit)
+    lead = len(t) - len(t.lstrip(" "))
+    out = ["&#32;"] * lead  # leading spaces as entities: four of them would start a code block
+    for ch in t[lead:]:
         if ch in _ENTITIES:
             out.append(_ENTITIES[ch])
         elif ch in _MD_PUNCT:

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import secrets
 import shutil
 import socket
 import time
@@ -206,15 +207,17 @@ def live(tmp_path_factory) -> Iterator[Live]:
 
     port = free_port()
     drafts = tmp_path_factory.mktemp("drafts")
+    token = secrets.token_urlsafe(16)  # as `trenchnav serve` does: the page is opened through its token URL
     server, dash = create_dashboard(
         browser_test_map(),
         host="127.0.0.1",
         port=port,
         drafts_dir=drafts,
         config=DashboardConfig(upload_limit_kb=4),
+        token=token,
     )
     assert server.get_port() == port
-    lv = Live(server, dash, f"http://127.0.0.1:{port}/")
+    lv = Live(server, dash, f"http://127.0.0.1:{port}/?token={token}")
     lv.idle()
     yield lv
     dash.close()
