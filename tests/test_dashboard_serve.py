@@ -1,8 +1,10 @@
 """`trenchnav serve`, run as the installed command: prints its URL and serves the page on 127.0.0.1; a taken
-port is an error (viser would drift to the next port); another host warns that there is no authentication."""
+port is an error (viser would drift to the next port); another host warns that anyone with the token URL on the
+network can use it."""
 
 from __future__ import annotations
 
+import re
 import shutil
 import signal
 import socket
@@ -94,7 +96,7 @@ def test_serve_prints_its_url_and_serves_the_page_on_localhost(tmp_path):
     port = free_port()
     proc, url = _start(["serve", "--port", str(port)], tmp_path)
     try:
-        assert url == f"http://127.0.0.1:{port}", url
+        assert re.fullmatch(rf"http://127\.0\.0\.1:{port}/\?token=[A-Za-z0-9_-]{{40,}}", url), url
         with urllib.request.urlopen(url, timeout=10) as r:
             assert r.status == 200 and b"<html" in r.read(2000).lower()
         # Bound to 127.0.0.1 only, not to every address: another loopback address (all of 127/8 is local
@@ -104,14 +106,14 @@ def test_serve_prints_its_url_and_serves_the_page_on_localhost(tmp_path):
             probe.connect(("127.0.0.2", port))
     finally:
         err = _stop(proc)
-    assert "no authentication" not in err
+    assert "warning: binding" not in err
 
 
-def test_another_host_warns_about_authentication(tmp_path):
+def test_another_host_warns_that_the_network_can_reach_it(tmp_path):
     port = free_port()
     proc, url = _start(["serve", "--host", "0.0.0.0", "--port", str(port)], tmp_path)
     try:
-        assert url.endswith(f":{port}")
+        assert url.startswith(f"http://127.0.0.1:{port}/?token="), url
     finally:
         err = _stop(proc)
-    assert "no authentication" in err
+    assert "warning: binding 0.0.0.0" in err and "token" in err
