@@ -50,6 +50,7 @@ HOSTILE = [
     "[click me](javascript:alert(1))",
     "![pixel](http://127.0.0.1:9/p.png)",
     "<https://evil.example/x> and [ref]: javascript:alert(1)",
+    "www.evil.example https://evil.example/y mail@evil.example xmpp:a@evil.example",
     "&lt;script&gt; &amp; &#60;b&#62; &#x3C;i&#x3E;",
     "`code` **bold** _em_ ~~gone~~ <b>b</b>",
     "\\<script>alert(1)</script> \\[x](javascript:y)",
@@ -123,10 +124,18 @@ def visible_text(parsed: _Parsed) -> str:
 @pytest.mark.parametrize("s", HOSTILE)
 def test_md_text_renders_as_exactly_its_own_characters(s):
     out = md_text(s)
-    assert "<" not in out and "](" not in out.replace("\\](", "")
+    assert "<" not in out.replace("<!---->", "") and "](" not in out.replace("\\](", "")
     parsed = render_md(out)
     assert [t for t, _ in parsed.tags] == ["p"], MD.render(out)
     assert "".join(parsed.text).rstrip() == plain_text(s, None).rstrip()
+
+
+def test_md_text_leaves_no_bare_url_for_gfm_to_link():
+    # GFM's literal autolinks need "www." / "scheme://" / "x@y" in one text run (markdown-it here has no
+    # linkify; the browser test checks viser's own renderer).
+    out = md_text("www.evil.example https://evil.example/y mail@evil.example")
+    for run in re.split(r"<!---->", out):
+        assert not re.search(r"www\\?\.|[A-Za-z]\\?:|\w\\?@", run), run
 
 
 @pytest.mark.parametrize("s", HOSTILE)

@@ -7,7 +7,8 @@ goes through one of these helpers before it is put into markdown or HTML:
 
 - `md_text(s)` for viser markdown: HTML-special characters become entities and every ASCII punctuation mark
   is backslash-escaped, so no tag, link, image, emphasis, code span, heading, list or table can come out of
-  `s`; newlines and other control characters become spaces, so `s` stays on its line.
+  `s`; an empty comment before `.`, `:` and `@` stops GFM's bare-URL links (``www.x``, ``http://x``);
+  newlines and other control characters become spaces, so `s` stays on its line.
 - `html_text(s)` for HTML (`add_html`, table cells): `html.escape` with quotes.
 - `plain_text(s)` for viser notifications, whose title and body the client renders as React text (checked in
   viser 1.1.1's MessageHandler.tsx: strings passed to Mantine's `notifications.show`), so they need no
@@ -29,6 +30,11 @@ MESSAGE_DISPLAY_CHARS = 1000
 
 _ENTITIES = {"&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;", "'": "&#39;"}
 _MD_PUNCT = frozenset(string.punctuation) - set(_ENTITIES)
+#: GFM (remark-gfm, as in viser) turns ``www.x``, ``http://x`` and ``a@b.c`` in plain text into links even when
+#: their punctuation is backslash-escaped (it finds them in the parsed text). An empty HTML comment before
+#: each ``.``, ``:`` and ``@`` splits the text there, so no such link can form; a comment shows nothing.
+_NO_AUTOLINK = "<!---->"
+_AUTOLINK_PUNCT = frozenset(".:@")
 _CONTROL = re.compile(r"[\x00-\x1f\x7f-\x9f\u2028\u2029]+")
 
 
@@ -51,6 +57,8 @@ def md_text(s: object, limit: int | None = None) -> str:
     for ch in t[lead:]:
         if ch in _ENTITIES:
             out.append(_ENTITIES[ch])
+        elif ch in _AUTOLINK_PUNCT:
+            out.append(_NO_AUTOLINK + "\\" + ch)
         elif ch in _MD_PUNCT:
             out.append("\\" + ch)
         else:
