@@ -37,9 +37,19 @@ INJECTED = (
     "iframe[srcdoc], img[src='x'], img[src*='127.0.0.1:9'], svg[onload], a[href^='javascript'], "
     "a[href*='evil.example']"
 )
+#: Installed in every frame before any of its scripts: records each alert/confirm/prompt call in the top page
+#: (besides Playwright's dialog and console events).
 HOOK = """
-window.__pwned = undefined;
-window.addEventListener('error', (e) => { (top.__errors = top.__errors || []).push(String(e.message)); });
+(() => {
+  if (window === top) { window.__calls = []; }
+  for (const name of ["alert", "confirm", "prompt"]) {
+    const orig = window[name];
+    window[name] = function (...args) {
+      try { top.__calls.push(name + ": " + args.join(" ")); } catch (e) {}
+      return orig.apply(this, args);
+    };
+  }
+})();
 """
 
 
@@ -147,6 +157,7 @@ def test_hostile_names_are_shown_as_text_and_run_nothing(browser, live):
         def clean(where: str) -> None:
             time.sleep(0.5)  # an onerror/onload/srcdoc script runs within this
             assert page.evaluate("window.__pwned") is None, where
+            assert page.evaluate("window.__calls") == [], where
             assert page.title() == title, where
             assert page.evaluate(f"document.querySelectorAll({INJECTED!r}).length") == 0, where
             assert page.evaluate("document.scripts.length") == scripts, where
