@@ -53,6 +53,7 @@ from .state import (
     prepare_workspace,
     save_file_name,
 )
+from .text import md_name, md_text, plain_text
 
 #: Colours of the planners' paths (RGB); the raw path is drawn in a lighter shade of the same colour.
 PATH_COLOURS: dict[str, tuple[int, int, int]] = {
@@ -87,9 +88,10 @@ def notify(client: viser.ClientHandle | None, out: Outcome, title: str = "") -> 
     """Show an outcome's message to the client that acted (errors in red)."""
     if client is None or not out.message:
         return
+    # viser shows a notification's title and body as text (not markdown): plain_text only flattens it.
     client.add_notification(
-        title or ("Done" if out.ok else "Not applied"),
-        out.message,
+        plain_text(title or ("Done" if out.ok else "Not applied")),
+        plain_text(out.message),
         color=None if out.ok else "red",
         auto_close_seconds=4.0 if out.ok else 8.0,
     )
@@ -105,7 +107,7 @@ def _guard(fn: Callable[..., Any]) -> Callable[..., Any]:
             traceback.print_exc(file=sys.stderr)
             client = getattr(event, "client", None)
             if client is not None:
-                client.add_notification("Internal error", f"{type(e).__name__}: {e}", color="red")
+                client.add_notification("Internal error", plain_text(f"{type(e).__name__}: {e}"), color="red")
 
     return wrapped
 
@@ -374,7 +376,9 @@ class Dashboard:
 
     def _confirm_overwrite(self, client: viser.ClientHandle, name: str, why: str) -> None:
         with client.gui.add_modal("Overwrite?") as modal:
-            client.gui.add_markdown(why.removeprefix("Save as: ").replace("; confirm to overwrite it", "."))
+            client.gui.add_markdown(
+                md_text(why.removeprefix("Save as: ").replace("; confirm to overwrite it", "."))
+            )
             yes = client.gui.add_button("Overwrite", color="red")
             no = client.gui.add_button("Cancel")
 
@@ -437,7 +441,7 @@ class Dashboard:
     def _legend(self) -> str:
         items = [(PLANNER_TITLES.get(n, n), self._colour(n)) for n in (BASE, IMPROVED, *self._extra)]
         return (
-            " · ".join(f"<span style='color:rgb{c}'>■</span> {t}" for t, c in items)
+            " · ".join(f"<span style='color:rgb{c}'>■</span> {md_name(t)}" for t, c in items)
             + " (solid: final path, light: raw path)"
         )
 
@@ -561,7 +565,7 @@ class Dashboard:
             )
             self._draw_dynamic(gm)
             self.info_md.content = (
-                f"**{gm.name}**: {gm.width}×{gm.height} cells, {gm.resolution:g} m/cell; "
+                f"**{md_name(gm.name)}**: {gm.width}×{gm.height} cells, {gm.resolution:g} m/cell; "
                 f"start {gm.start}, goal {gm.goal}; {len(gm.dynamic)} dynamic obstacle(s)."
             )
             self._refresh_draft_offer()
@@ -742,7 +746,7 @@ class Dashboard:
 
     def _request_plan(self) -> None:
         if not self.planner_names:
-            self.status_md.content = f"**{self.planner_error}**"
+            self.status_md.content = f"**{md_text(self.planner_error)}**"
             return
         with self.state.lock:
             version, gm = self.state.snapshot()
@@ -882,7 +886,7 @@ class Dashboard:
                 self.table.content = table_html(header, rows, table_id="metrics-table")
                 lines = status_lines(out, planners)
                 self.status_md.content = (
-                    "\n\n".join(f"**{ln}**" for ln in lines)
+                    "\n\n".join(f"**{md_text(ln)}**" for ln in lines)
                     if lines
                     else f"Both paths found; planned in {out.elapsed_ms:.1f} ms."
                 )
@@ -892,7 +896,7 @@ class Dashboard:
                     if n not in out.results and n not in out.errors and "map" not in out.errors
                 ]
                 if waiting:
-                    self.status_md.content += f"\n\nStill planning: {', '.join(waiting)}…"
+                    self.status_md.content += f"\n\nStill planning: {', '.join(map(md_name, waiting))}…"
 
     def reset_camera(self, client: viser.ClientHandle) -> None:
         """Point a client's camera back at the whole map (the crossing view moves it)."""
@@ -943,10 +947,17 @@ def create_dashboard(
     config: Any = None,
     source_path: Path | None = None,
     workspace: Path | None = None,
+    token: str | None = None,
+    allowed_hosts: tuple[str, ...] = (),
 ) -> tuple[viser.ViserServer, Dashboard]:
     """Start a viser server on host:port with a dashboard for `gm`. The caller checks the port first.
 
-    `workspace` is the one folder "Save as" writes into (created if missing); None turns saving off."""
+    `workspace` is the one folder "Save as" writes into (created if missing); None turns saving off.
+
+    Access (app/dashboard/security.py): the Host and Origin checks and the anti-framing headers are always
+    on; `token` None means no token is asked for (in-process tests and benchmarks), while `trenchnav serve`
+    always passes a fresh one unless --no-token. `allowed_hosts` adds Host names besides the server's own."""
+    from .security import AccessPolicy, start_viser_server
     from .state import DashboardConfig
 
     ws = prepare_workspace(workspace) if workspace is not None else None
@@ -959,9 +970,11 @@ def create_dashboard(
         workspace=ws,
         draft_key=draft_key(ws, port),
     )
-    server = viser.ViserServer(host=host, port=port, label="TrenchNav", verbose=False)
+    policy = AccessPolicy.for_bind(host, token=token, extra_hosts=allowed_hosts)
+    server = start_viser_server(policy, host=host, port=port, label="TrenchNav", verbose=False)
     try:
         dash = Dashboard(state, server)
+        dash.access = policy
     except BaseException:
         server.stop()
         raise
