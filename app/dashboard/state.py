@@ -22,6 +22,7 @@ from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 from planners.grid import Cell, DynamicObstacle, GridMap, MapError, random_map
@@ -194,6 +195,73 @@ class _Stroke:
     target: Cell | None = None  # the kind a toggle stroke paints (decided on its first cell)
     height: float = 0.0
     pushed: bool = False
+    step: _UndoStep | None = None  # the undo step this stroke records into
+
+
+_META = ("start", "goal", "dynamic")
+
+
+def _copy_meta(key: str, value: Any) -> Any:
+    if key == "dynamic":
+        return [DynamicObstacle(list(d.path), d.speed, d.radius, d.phase) for d in value]
+    return value
+
+
+class _UndoStep:
+    """One undo step: what an edit changed, not a copy of the map.
+
+    A cell edit holds the changed cells' flat indices (row-major, ``y * width + x``) with their kinds and
+    heights, and the previous start / goal / dynamic obstacles when the edit changed them; a whole-map
+    replacement (load, clear, random map) holds the previous map once. The step holds the values to
+    restore; `apply` restores them and returns the inverse step, which holds the values it replaced (the
+    new ones). Undo applies a step and pushes its inverse onto the redo stack, and redo the other way.
+    """
+
+    __slots__ = ("idx", "cells", "heights", "meta", "full")
+
+    def __init__(self, full: GridMap | None = None) -> None:
+        self.idx = np.zeros(0, dtype=np.int64)
+        self.cells = np.zeros(0, dtype=np.uint8)
+        self.heights = np.zeros(0, dtype=np.float64)
+        self.meta: dict[str, Any] = {}
+        self.full = full
+
+    def record_cell(self, gm: GridMap, x: int, y: int) -> None:
+        """Remember cell (x, y) as it is now, before it changes (the first value of a stroke wins)."""
+        i = y * gm.width + x
+        if (self.idx == i).any():
+            return
+        self.idx = np.append(self.idx, np.int64(i))
+        self.cells = np.append(self.cells, gm.cells[y, x]).astype(np.uint8)
+        self.heights = np.append(self.heights, gm.heights[y, x])
+
+    def record_meta(self, gm: GridMap, key: str) -> None:
+        if key not in self.meta:
+            self.meta[key] = _copy_meta(key, getattr(gm, key))
+
+    def nbytes(self) -> int:
+        """Bytes of the arrays this step holds (the whole map's arrays for a replacement)."""
+        n = self.idx.nbytes + self.cells.nbytes + self.heights.nbytes
+        if self.full is not None:
+            n += self.full.cells.nbytes + self.full.heights.nbytes
+        return n
+
+    def apply(self, gm: GridMap) -> tuple[GridMap, _UndoStep]:
+        """Restore this step's values on `gm`; returns the map (another object for a replacement) and the
+        inverse step."""
+        if self.full is not None:
+            return self.full, _UndoStep(full=gm)
+        inv = _UndoStep()
+        inv.idx = self.idx
+        flat_c, flat_h = gm.cells.reshape(-1), gm.heights.reshape(-1)
+        inv.cells = flat_c[self.idx].copy()
+        inv.heights = flat_h[self.idx].copy()
+        flat_c[self.idx] = self.cells
+        flat_h[self.idx] = self.heights
+        for key, value in self.meta.items():
+            inv.meta[key] = getattr(gm, key)
+            setattr(gm, key, value)
+        return gm, inv
 
 
 @dataclass
@@ -211,8 +279,8 @@ class AppState:
     def __post_init__(self) -> None:
         self.lock = threading.RLock()
         self.version = 0
-        self._undo: list[GridMap] = []
-        self._redo: list[GridMap] = []
+        self._undo: list[_UndoStep] = []
+        self._redo: list[_UndoStep] = []
         self._listeners: list[Listener] = []
         self._strokes: dict[Any, _Stroke] = {}  # per user (client id): several users may drag at once
         self._building: int | None = None  # index of the dynamic obstacle the waypoint tool extends
@@ -254,11 +322,19 @@ class AppState:
         if flag[0]:
             self._notify(reason)
 
-    def _push_undo(self) -> None:
-        self._undo.append(self.gm.copy())
+    def _push_undo(self, step: _UndoStep | None = None) -> _UndoStep:
+        """Open a new undo step (a cell edit's, or with `step` a whole-map replacement's); clears redo."""
+        step = step or _UndoStep()
+        self._undo.append(step)
         if len(self._undo) > self.config.history_steps:
             del self._undo[0]
         self._redo.clear()
+        return step
+
+    def undo_nbytes(self) -> int:
+        """Bytes of the arrays held by the undo and redo stacks (tests and the memory benchmark)."""
+        with self.lock:
+            return sum(s.nbytes() for s in (*self._undo, *self._redo))
 
     @property
     def can_undo(self) -> bool:
@@ -316,7 +392,7 @@ class AppState:
                     )
                 if getattr(gm, tool.value) == (x, y):
                     return Outcome(True)
-                self._push_step(stroke)
+                self._push_step(stroke).record_meta(gm, tool.value)
                 setattr(gm, tool.value, (x, y))
                 flag[0] = True
                 return Outcome(True, changed=True)
@@ -344,17 +420,21 @@ class AppState:
             new_h = h if want == Cell.STEP else 0.0
             if cur == want and gm.heights[y, x] == new_h:
                 return Outcome(True)
-            self._push_step(stroke)
+            self._push_step(stroke).record_cell(gm, x, y)
             gm.set_cell(x, y, want, new_h)
             flag[0] = True
             return Outcome(True, changed=True)
 
-    def _push_step(self, stroke: _Stroke | None) -> None:
+    def _push_step(self, stroke: _Stroke | None) -> _UndoStep:
+        """The undo step an edit records into: a new one, or its stroke's while that step is still on the undo
+        stack (another user's click in between is a step of its own; after an undo of the stroke's step the
+        stroke goes on in a new step)."""
         if stroke is None:
-            self._push_undo()
-        elif not stroke.pushed:
-            self._push_undo()
+            return self._push_undo()
+        if not stroke.pushed or stroke.step is None or not any(s is stroke.step for s in self._undo):
+            stroke.step = self._push_undo()
             stroke.pushed = True
+        return stroke.step
 
     def new_dynamic_obstacle(self) -> None:
         """The next waypoint click starts a new dynamic obstacle instead of extending the current one."""
@@ -369,7 +449,8 @@ class AppState:
             d = gm.dynamic[self._building]
             if tuple(d.path[-1]) == p:
                 return Outcome(True)
-            self._push_step(stroke)
+            self._push_step(stroke).record_meta(gm, "dynamic")
+            d = gm.dynamic[self._building]  # (recording copied the list; the map keeps its own objects)
             d.path.append(p)
             flag[0] = True
             return Outcome(
@@ -378,7 +459,7 @@ class AppState:
         if self._pending_point is None or self._pending_point == p:
             self._pending_point = p
             return Outcome(True, f"first waypoint at ({x}, {y}); click a second cell to create the obstacle")
-        self._push_step(stroke)
+        self._push_step(stroke).record_meta(gm, "dynamic")
         gm.dynamic.append(
             DynamicObstacle([self._pending_point, p], self.config.dynamic_speed, self.config.dynamic_radius)
         )
@@ -392,8 +473,8 @@ class AppState:
         with self._edit() as flag:
             if not self._undo:
                 return Outcome(False, "undo: nothing to undo")
-            self._redo.append(self.gm)
-            self.gm = self._undo.pop()
+            self.gm, inverse = self._undo.pop().apply(self.gm)
+            self._redo.append(inverse)
             self._building, self._pending_point = None, None
             flag[0] = True
         return Outcome(True, changed=True)
@@ -402,14 +483,14 @@ class AppState:
         with self._edit() as flag:
             if not self._redo:
                 return Outcome(False, "redo: nothing to redo")
-            self._undo.append(self.gm)
-            self.gm = self._redo.pop()
+            self.gm, inverse = self._redo.pop().apply(self.gm)
+            self._undo.append(inverse)
             flag[0] = True
         return Outcome(True, changed=True)
 
     def _replace(self, gm: GridMap, source: Path | None = None) -> None:
-        # lock held
-        self._push_undo()
+        # lock held: the previous map is kept once, as the undo step
+        self._push_undo(_UndoStep(full=self.gm))
         self.gm = gm
         self.source_path = source
         self._building, self._pending_point = None, None
