@@ -29,21 +29,21 @@ class FullCopyHistory(AppState):
         self.ref_undo: list = []
         self.ref_redo: list = []
 
-    def _push_undo(self, step=None):  # noqa: ANN001, ANN202
+    def _push_undo(self, step=None):
         self.ref_undo.append(self.gm.copy())
         if len(self.ref_undo) > self.config.history_steps:
             del self.ref_undo[0]
         self.ref_redo.clear()
         return _NoRecord()
 
-    def _push_step(self, stroke):  # noqa: ANN001, ANN202
+    def _push_step(self, stroke):
         if stroke is None or not stroke.pushed:
             self._push_undo()
             if stroke is not None:
                 stroke.pushed = True
         return _NoRecord()
 
-    def undo(self):  # noqa: ANN202
+    def undo(self):
         with self._edit() as flag:
             if not self.ref_undo:
                 return None
@@ -52,7 +52,7 @@ class FullCopyHistory(AppState):
             self._building, self._pending_point = None, None
             flag[0] = True
 
-    def redo(self):  # noqa: ANN202
+    def redo(self):
         with self._edit() as flag:
             if not self.ref_redo:
                 return None

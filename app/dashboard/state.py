@@ -217,7 +217,7 @@ class _UndoStep:
     new ones). Undo applies a step and pushes its inverse onto the redo stack, and redo the other way.
     """
 
-    __slots__ = ("idx", "cells", "heights", "meta", "full")
+    __slots__ = ("cells", "full", "heights", "idx", "meta")
 
     def __init__(self, full: GridMap | None = None) -> None:
         self.idx = np.zeros(0, dtype=np.int64)
