@@ -41,6 +41,10 @@ from .planning import (
     table_html,
 )
 from .state import TOOL_LABELS, AppState, Outcome, Tool, bundled_maps, is_bundled
+from .uploads import UploadGuard
+
+#: Largest accepted parameter file (an exported one is a few KiB).
+PARAMS_UPLOAD_LIMIT = 1024 * 1024
 
 #: Colours of the planners' paths (RGB); the raw path is drawn in a lighter shade of the same colour.
 PATH_COLOURS: dict[str, tuple[int, int, int]] = {
@@ -139,6 +143,12 @@ class Dashboard:
         self._main_outcome: tuple[int, PlanOutcome] | None = None
         self._extra_outcome: tuple[int, PlanOutcome] | None = None
         self.extras_drawn_version = -1  # the state version whose extra planners' results are on screen
+        # Uploads are limited while their parts arrive, and each tab sees only its own upload's progress.
+        self.uploads = UploadGuard(
+            server,
+            PARAMS_UPLOAD_LIMIT,
+            on_refused=lambda client, msg: notify(client, Outcome(False, msg), title="Upload failed"),
+        )
         self._build_gui()
         self._redraw_map()
         self._redraw_paths()
@@ -270,6 +280,8 @@ class Dashboard:
                 icon=viser.Icon.UPLOAD,
                 hint=f"Our YAML, a MovingAI .map, or a .zip of a ROS map.yaml with its image; up to {st.config.upload_limit_kb} KiB",
             )
+            self.upload_button = up
+            self.uploads.limit(up, st.config.upload_limit_kb * 1024, "upload_limit_kb")
 
             @up.on_upload
             @_guard
@@ -405,12 +417,13 @@ class Dashboard:
                 )
 
         imp = gui.add_upload_button("Import params YAML", icon=viser.Icon.UPLOAD)
+        self.uploads.limit(imp, PARAMS_UPLOAD_LIMIT, "the parameter-file limit")
 
         @imp.on_upload
         @_guard
         def _(ev: viser.GuiEvent) -> None:
             f = imp.value
-            if len(f.content) > 1024 * 1024:
+            if len(f.content) > PARAMS_UPLOAD_LIMIT:
                 notify(ev.client, Outcome(False, f"{f.name}: larger than 1 MiB; not a parameter file"))
                 return
             notify(ev.client, st.import_params(f.content) if f.content else Outcome(False, "empty file"))
