@@ -95,6 +95,38 @@ def cell_colours(gm: GridMap) -> np.ndarray:
     return out.reshape(-1, 3)
 
 
+#: Side, in cells, of the image tiles a large map is drawn with (one pixel per cell): an edit re-sends only
+#: the tiles it changed, and 512 px stays far below every WebGL texture-size limit (>= 4096).
+TEXTURE_TILE_CELLS = 512
+
+#: Markers and path lines are sized in "display units": one cell, but never less than the map's extent
+#: divided by this, so that on a large map at a fine resolution (2000 cells at 0.05 m) they stay as visible
+#: as on a 100-cell map.
+MARKER_SPAN_CELLS = 100
+
+
+def display_unit(width: int, height: int, resolution: float) -> float:
+    """Metres per display unit: `resolution`, or the map's larger side over `MARKER_SPAN_CELLS` if larger."""
+    return max(resolution, max(width, height) * resolution / MARKER_SPAN_CELLS)
+
+
+def tiles(width: int, height: int, tile: int = TEXTURE_TILE_CELLS) -> list[tuple[int, int, int, int]]:
+    """The image tiles (x0, x1, y0, y1) of a width x height map: cells x0..x1-1, y0..y1-1, row-major."""
+    return [
+        (x0, min(x0 + tile, width), y0, min(y0 + tile, height))
+        for y0 in range(0, height, tile)
+        for x0 in range(0, width, tile)
+    ]
+
+
+def tile_placement(x0: int, x1: int, y0: int, y1: int, resolution: float) -> tuple[np.ndarray, float, float]:
+    """Centre (metres, on z = 0) and size (metres) of the image of cells x0..x1-1, y0..y1-1: each cell's pixel
+    covers its square [x - 0.5, x + 0.5) x [y - 0.5, y + 0.5) grid units."""
+    cx = (x0 + x1 - 1) / 2 * resolution
+    cy = (y0 + y1 - 1) / 2 * resolution
+    return np.array([cx, cy, 0.0]), (x1 - x0) * resolution, (y1 - y0) * resolution
+
+
 def axis_ticks(n: int) -> list[int]:
     """Cell indices to label along an axis of n cells: every 5 (more on big maps), plus the last."""
     step = 5 if n <= 40 else 10 if n <= 100 else 50 if n <= 500 else 100

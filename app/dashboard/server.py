@@ -40,7 +40,7 @@ from .planning import (
     status_lines,
     table_html,
 )
-from .state import TOOL_LABELS, AppState, Outcome, Tool, bundled_maps, is_bundled
+from .state import RANDOM_MAX_CELLS, TOOL_LABELS, AppState, Outcome, Tool, bundled_maps, is_bundled
 from .uploads import UploadGuard
 
 #: Largest accepted parameter file (an exported one is a few KiB).
@@ -111,6 +111,9 @@ class Dashboard:
         self._view_lock = threading.RLock()
         self._grid_handle: Any = None
         self._grid_shape: tuple[int, int, float] | None = None
+        self._tiles: dict[tuple[int, int, int, int], Any] = {}  # (x0, x1, y0, y1) -> image handle
+        self._tile_image: np.ndarray | None = None  # the colours the tiles show, [H, W, 3]
+        self.tiles_sent = 0  # tiles re-sent by edits (the benchmark reads it)
         self._labels: list[Any] = []
         self.outcome: PlanOutcome | None = None
         self.drawn_version = -1  # the state version whose paths are on screen
@@ -250,8 +253,13 @@ class Dashboard:
         with gui.add_folder("Random map", expand_by_default=False):
             self.rand_density = gui.add_number("Density", 0.25, min=0.0, max=0.9, step=0.05)
             self.rand_seed = gui.add_number("Seed", 1, min=0, max=2**31 - 1, step=1)
-            self.rand_w = gui.add_number("Width (cells)", st.gm.width, min=2, max=1024, step=1)
-            self.rand_h = gui.add_number("Height (cells)", st.gm.height, min=2, max=1024, step=1)
+            # (viser refuses an initial value above the maximum: a loaded 2000x2000 map must not crash serve)
+            self.rand_w = gui.add_number(
+                "Width (cells)", min(st.gm.width, RANDOM_MAX_CELLS), min=2, max=RANDOM_MAX_CELLS, step=1
+            )
+            self.rand_h = gui.add_number(
+                "Height (cells)", min(st.gm.height, RANDOM_MAX_CELLS), min=2, max=RANDOM_MAX_CELLS, step=1
+            )
             gen = gui.add_button("Generate")
 
             @gen.on_click
@@ -495,20 +503,23 @@ class Dashboard:
             colours = geo.cell_colours(gm)
             if self._grid_shape != shape:
                 self._build_grid(gm, colours)
+            elif self._tiles:
+                self._update_tiles(colours.reshape(gm.height, gm.width, 3))
             else:
                 self._grid_handle.batched_colors = colours
             r = gm.resolution
+            u = geo.display_unit(gm.width, gm.height, r)
             scene.add_icosphere(
                 "/map/start",
-                radius=0.35 * r,
+                radius=0.35 * u,
                 color=geo.COLOURS["start"],
-                position=geo.cell_centre(gm.start, r, 0.2 * r),
+                position=geo.cell_centre(gm.start, r, 0.2 * u),
             )
             scene.add_icosphere(
                 "/map/goal",
-                radius=0.35 * r,
+                radius=0.35 * u,
                 color=geo.COLOURS["goal"],
-                position=geo.cell_centre(gm.goal, r, 0.2 * r),
+                position=geo.cell_centre(gm.goal, r, 0.2 * u),
             )
             self._draw_dynamic(gm)
             self.info_md.content = (
@@ -517,28 +528,81 @@ class Dashboard:
             )
             self._refresh_draft_offer()
 
+    @property
+    def textured(self) -> bool:
+        """The grid is drawn as image tiles (a map above `texture_above_cells`), not as a mesh."""
+        return bool(self._tiles)
+
+    def _clear_grid_nodes(self) -> None:
+        for h in self._tiles.values():
+            h.remove()
+        self._tiles = {}
+        self._tile_image = None
+        if self._grid_handle is not None:
+            with contextlib.suppress(Exception):
+                self._grid_handle.remove()
+            self._grid_handle = None
+
+    def _build_tiles(self, gm: GridMap, image: np.ndarray) -> None:
+        """The grid as image tiles, one pixel per cell (PNG: lossless), each clickable like the mesh."""
+        scene = self.server.scene
+        r = gm.resolution
+        for x0, x1, y0, y1 in geo.tiles(gm.width, gm.height):
+            pos, w_m, h_m = geo.tile_placement(x0, x1, y0, y1, r)
+            h = scene.add_image(
+                f"/map/tiles/{x0}_{y0}",
+                np.ascontiguousarray(image[y0:y1, x0:x1]),
+                render_width=w_m,
+                render_height=h_m,
+                format="png",
+                position=pos,
+                cast_shadow=False,
+                receive_shadow=False,
+            )
+            h.on_click(_guard(self._on_grid_click))
+            h.on_drag("left")(_guard(self._on_grid_drag))
+            self._tiles[(x0, x1, y0, y1)] = h
+        self._tile_image = image.copy()
+
+    def _update_tiles(self, image: np.ndarray) -> None:
+        """Re-send only the tiles whose cells changed colour."""
+        old = self._tile_image
+        changed = (image != old).any(axis=2) if old is not None and old.shape == image.shape else None
+        for (x0, x1, y0, y1), h in self._tiles.items():
+            if changed is None or changed[y0:y1, x0:x1].any():
+                h.image = np.ascontiguousarray(image[y0:y1, x0:x1])
+                self.tiles_sent += 1
+        self._tile_image = image.copy()
+
     def _build_grid(self, gm: GridMap, colours: np.ndarray) -> None:
         scene = self.server.scene
         r = gm.resolution
-        v, f = geo.quad_mesh()
+        u = geo.display_unit(gm.width, gm.height, r)
         n = gm.width * gm.height
-        wxyz = np.zeros((n, 4), dtype=np.float32)
-        wxyz[:, 0] = 1.0
-        # Slightly smaller quads leave thin grid lines between the cells.
-        self._grid_handle = scene.add_batched_meshes_simple(
-            "/map/grid",
-            vertices=v * 0.94 * r,
-            faces=f,
-            batched_wxyzs=wxyz,
-            batched_positions=geo.instance_positions(gm.width, gm.height, r),
-            batched_colors=colours,
-            lod="off",
-            side="double",
-            cast_shadow=False,
-            receive_shadow=False,
-            material="standard",
-            flat_shading=True,
-        )
+        self._clear_grid_nodes()
+        if n > self.state.config.texture_above_cells:
+            self._build_tiles(gm, colours.reshape(gm.height, gm.width, 3))
+        else:
+            v, f = geo.quad_mesh()
+            wxyz = np.zeros((n, 4), dtype=np.float32)
+            wxyz[:, 0] = 1.0
+            # Slightly smaller quads leave thin grid lines between the cells.
+            self._grid_handle = scene.add_batched_meshes_simple(
+                "/map/grid",
+                vertices=v * 0.94 * r,
+                faces=f,
+                batched_wxyzs=wxyz,
+                batched_positions=geo.instance_positions(gm.width, gm.height, r),
+                batched_colors=colours,
+                lod="off",
+                side="double",
+                cast_shadow=False,
+                receive_shadow=False,
+                material="standard",
+                flat_shading=True,
+            )
+            self._grid_handle.on_click(_guard(self._on_grid_click))
+            self._grid_handle.on_drag("left")(_guard(self._on_grid_drag))
         scene.add_box(
             "/map/base",
             color=(60, 60, 60),
@@ -548,28 +612,26 @@ class Dashboard:
             receive_shadow=False,
         )
         self._grid_shape = (gm.width, gm.height, r)
-        self._grid_handle.on_click(_guard(self._on_grid_click))
-        self._grid_handle.on_drag("left")(_guard(self._on_grid_drag))
         for lab in self._labels:
             lab.remove()
         self._labels = []
         for x in geo.axis_ticks(gm.width):
             self._labels.append(
                 scene.add_label(
-                    f"/map/axes/x{x}", str(x), position=(x * r, -1.0 * r, 0.0), anchor="center-center"
+                    f"/map/axes/x{x}", str(x), position=(x * r, -1.0 * u, 0.0), anchor="center-center"
                 )
             )
         for y in geo.axis_ticks(gm.height):
             self._labels.append(
                 scene.add_label(
-                    f"/map/axes/y{y}", str(y), position=(-1.0 * r, y * r, 0.0), anchor="center-center"
+                    f"/map/axes/y{y}", str(y), position=(-1.0 * u, y * r, 0.0), anchor="center-center"
                 )
             )
         self._labels.append(
             scene.add_label(
                 "/map/axes/name",
                 "x (cells) →",
-                position=((gm.width / 2) * r, -2.0 * r, 0.0),
+                position=((gm.width / 2) * r, -2.0 * u, 0.0),
                 anchor="center-center",
             )
         )
@@ -577,7 +639,7 @@ class Dashboard:
             scene.add_label(
                 "/map/axes/yname",
                 "y (cells) ↑",
-                position=(-3.8 * r, (gm.height / 2 + 0.5) * r, 0.0),
+                position=(-3.8 * u, (gm.height / 2 + 0.5) * r, 0.0),
                 anchor="center-center",
             )
         )
@@ -595,23 +657,24 @@ class Dashboard:
     def _draw_dynamic(self, gm: GridMap) -> None:
         scene = self.server.scene
         r = gm.resolution
-        segs = [geo.polyline_segments(np.array(d.path), r, 0.03 * r) for d in gm.dynamic]
+        u = geo.display_unit(gm.width, gm.height, r)
+        segs = [geo.polyline_segments(np.array(d.path), r, 0.03 * u) for d in gm.dynamic]
         if segs and sum(len(s) for s in segs):
             scene.add_line_segments(
-                "/map/dynamic_paths", np.concatenate(segs), colors=geo.COLOURS["dynamic"], thickness=0.12 * r
+                "/map/dynamic_paths", np.concatenate(segs), colors=geo.COLOURS["dynamic"], thickness=0.12 * u
             )
         else:
             scene.add_line_segments(
                 "/map/dynamic_paths", np.zeros((1, 2, 3), np.float32), colors=(0, 0, 0), visible=False
             )
         pts = np.array(
-            [[p[0] * r, p[1] * r, 0.05 * r] for d in gm.dynamic for p in d.path[:1]], dtype=np.float32
+            [[p[0] * r, p[1] * r, 0.05 * u] for d in gm.dynamic for p in d.path[:1]], dtype=np.float32
         ).reshape(-1, 3)
         scene.add_point_cloud(
             "/map/dynamic_obstacles",
             pts if len(pts) else np.zeros((1, 3), np.float32),
             colors=geo.COLOURS["dynamic"],
-            point_size=0.8 * r,
+            point_size=0.8 * u,
             point_shape="circle",
             visible=bool(len(pts)),
         )
@@ -753,6 +816,7 @@ class Dashboard:
             out = self.outcome
             gm = self.state.gm
             r = gm.resolution
+            u = geo.display_unit(gm.width, gm.height, r)  # sizes (not positions) in display units
             planners = self.planners_to_run()
             # Remove planners no longer compared.
             for name in list(self._path_nodes):
@@ -765,7 +829,7 @@ class Dashboard:
                     if res is None:
                         continue
                     c = self._colour(name)
-                    z = (0.06 + 0.02 * i) * r
+                    z = (0.06 + 0.02 * i) * u
                     nodes = []
                     found = res.found and len(res.path) >= 2
                     nodes.append(
@@ -775,7 +839,7 @@ class Dashboard:
                             if found
                             else np.zeros((1, 2, 3), np.float32),
                             colors=c,
-                            thickness=0.14 * r,
+                            thickness=0.14 * u,
                             visible=bool(found and self.show_smooth.value),
                         )
                     )
@@ -783,19 +847,20 @@ class Dashboard:
                     nodes.append(
                         scene.add_line_segments(
                             f"/paths/{name}/raw",
-                            geo.polyline_segments(raw, r, z - 0.01 * r)
+                            geo.polyline_segments(raw, r, z - 0.01 * u)
                             if len(raw) >= 2
                             else np.zeros((1, 2, 3), np.float32),
                             colors=_lighter(c),
-                            thickness=0.08 * r,
+                            thickness=0.08 * u,
                             visible=bool(len(raw) >= 2 and self.show_raw.value),
                         )
                     )
                     m = res.expanded_mask
-                    if m is not None and m.any():
+                    # sent only while shown: on a large map it is millions of points
+                    if m is not None and self.show_expanded.value and m.any():
                         ys, xs = np.nonzero(m)
                         off = (i - 0.5) * 0.18 * r
-                        pts = np.stack([xs * r + off, ys * r, np.full(len(xs), 0.02 * r)], axis=1).astype(
+                        pts = np.stack([xs * r + off, ys * r, np.full(len(xs), 0.02 * u)], axis=1).astype(
                             np.float32
                         )
                         nodes.append(
@@ -803,9 +868,19 @@ class Dashboard:
                                 f"/paths/{name}/expanded",
                                 pts,
                                 colors=_lighter(c, 0.25),
-                                point_size=0.3 * r,
+                                point_size=0.3 * u,
                                 point_shape="circle",
                                 visible=bool(self.show_expanded.value),
+                            )
+                        )
+                    else:  # replaces an earlier, shown one
+                        nodes.append(
+                            scene.add_point_cloud(
+                                f"/paths/{name}/expanded",
+                                np.zeros((1, 3), np.float32),
+                                colors=(0, 0, 0),
+                                point_size=0.3 * u,
+                                visible=False,
                             )
                         )
                     self._path_nodes[name] = nodes
@@ -815,12 +890,12 @@ class Dashboard:
                 self.cross_dd.options = labels
                 self.cross_dd.value = labels[0]
             crossings = res.crossings if res else []
-            pts = np.array([[c.cell[0] * r, c.cell[1] * r, 0.2 * r] for c in crossings], dtype=np.float32)
+            pts = np.array([[c.cell[0] * r, c.cell[1] * r, 0.2 * u] for c in crossings], dtype=np.float32)
             scene.add_point_cloud(
                 "/paths/crossings",
                 pts if len(pts) else np.zeros((1, 3), np.float32),
                 colors=(120, 60, 10),
-                point_size=0.9 * r,
+                point_size=0.9 * u,
                 point_shape="diamond",
                 visible=bool(len(pts)),
             )

@@ -32,6 +32,8 @@ from planners.params import ParamError, as_dict, param, with_overrides
 REPO_ROOT = Path(__file__).resolve().parents[2]
 #: The bundled maps; they are never overwritten without an explicit confirmation.
 MAPS_DIR = REPO_ROOT / "maps"
+#: The largest side of a generated random map (an uploaded or loaded map may be larger).
+RANDOM_MAX_CELLS = 1024
 
 
 @dataclass(frozen=True)
@@ -54,6 +56,16 @@ class DashboardConfig:
         source="our choice: a 4096x4096 MovingAI map (the importers' limit) is ~16 MiB; "
         "4 MiB covers every benchmark map (the 512x512 ones are ~260 KiB)",
         help="Largest accepted upload.",
+    )
+    texture_above_cells: int = param(
+        65536,
+        lo=0,
+        hi=1 << 26,
+        unit="cells",
+        source="our choice: up to 256x256 (the largest benchmark maps) one mesh instance per cell is cheap "
+        "(~2 MB per client); above it the mesh costs ~31 B per cell per client on load and on every edit "
+        "(508 MB for 4096x4000), while image tiles cost about a byte per cell (PNG) and an edit re-sends one tile",
+        help="maps with more cells than this are drawn as image tiles, one pixel per cell",
     )
     debounce_ms: float = param(
         25.0,
@@ -520,8 +532,8 @@ class AppState:
         with self._edit() as flag:
             w = int(width or self.gm.width)
             h = int(height or self.gm.height)
-            if not (2 <= w <= 1024 and 2 <= h <= 1024):
-                return Outcome(False, f"random map: size must be 2..1024 cells, got {w}x{h}")
+            if not (2 <= w <= RANDOM_MAX_CELLS and 2 <= h <= RANDOM_MAX_CELLS):
+                return Outcome(False, f"random map: size must be 2..{RANDOM_MAX_CELLS} cells, got {w}x{h}")
             try:
                 gm = random_map(w, h, d, s, resolution=self.gm.resolution)
             except MapError as e:
