@@ -292,6 +292,15 @@ class SimConfig:
         source="our choice: 0.1 cell lattice (see world.py)",
         help="distance-field lattice points per cell side",
     )
+    memory_budget_mib: int = param(
+        2048,
+        lo=16,
+        hi=1048576,
+        unit="MiB",
+        source="our choice: a quarter of an 8 GiB machine; an episode needing more (estimated before anything "
+        "is allocated: planners.dwa.simulate.episode_memory) is refused with the estimate",
+        help="the most memory one episode may allocate (distance fields, DWA samples, records, global planner)",
+    )
 
     def __post_init__(self) -> None:
         validate(self)

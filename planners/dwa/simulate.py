@@ -43,7 +43,7 @@ from ..params import ParamError, as_dict
 from .config import DWAConfig, RobotLimits, SimConfig, split_overrides
 from .planner import DWAPlanner, Obstacles, default_config, make_local_planner
 from .window import dynamic_window, step, wrap
-from .world import World, point_square_distance
+from .world import BoundaryDistanceField, World, point_square_distance
 
 
 @dataclass
@@ -217,6 +217,104 @@ class _Route:
         return np.vstack([[x, y], self.pts[self.i :]])
 
 
+# ----------------------------------------------------------------------------------------- memory budget
+#: float64 arrays of shape [samples, horizon + 1] alive at once in one DWA step (trajectories, clearances,
+#: masks, and the temporaries of the arc and of the field's bilinear lookup): measured with tracemalloc at
+#: 19-22 (tests/test_dwa_memory.py), 28 with a margin.
+DWA_ARRAYS_PER_SAMPLE_STEP = 28
+#: With moving obstacles in sight, arrays of shape [moving obstacles, samples, dynamic horizon + 1] (their
+#: series, the turn-back hypothesis) and of [samples, dynamic horizon + 1] (the escape manoeuvres' paths and
+#: their static lookups): measured ~14-16 such arrays with 3 obstacles; 4 per obstacle + 10, with a margin.
+DWA_ARRAYS_PER_OBSTACLE_SAMPLE_STEP = 4
+DWA_ARRAYS_PER_SAMPLE_DYN_STEP = 10
+#: Bytes per simulated step of the episode's records (a trajectory row tuple, the moving obstacles' positions
+#: array and list slot), before the obstacles' 16 bytes each.
+RECORD_BYTES_PER_STEP = 400
+#: Bytes per map cell of one global (re)plan: the map as known (two copies), the search's parent / cost /
+#: heap arrays, the summed-area table and the improved A*'s distance field.
+PLANNER_BYTES_PER_CELL = 64
+
+
+def _window_samples(robot: RobotLimits, dt: float) -> int:
+    """The most (v, ω) samples one dynamic window can hold (`window.sample_window`: centre ± k·res plus both
+    ends, over a window at most 2·acc·dt wide, or the whole velocity range if that is narrower)."""
+    v_span = min(2.0 * robot.acc * dt, robot.v_max - min(robot.v_min, -robot.v_reverse))
+    w_span = min(2.0 * robot.ang_acc * dt, 2.0 * robot.w_max)
+    return (int(v_span / robot.v_res) + 3) * (int(w_span / robot.w_res) + 3)
+
+
+def episode_memory(gm: GridMap, planner: DWAPlanner, sim: SimConfig) -> dict[str, int]:
+    """Estimated peak bytes of one episode, by part, before anything is allocated:
+
+    - ``field``: the boundary distance fields (`world.BoundaryDistanceField`, `sim.field_subdivisions`
+      lattice points per cell side) — one kept field (two with unknown cells, three for a moment while the
+      seen map's field is rebuilt) and the build's feature transform;
+    - ``samples``: one DWA step's arrays, from the window's sample count (`v_res`, `w_res`, `acc`,
+      `ang_acc`, `dt`) and the horizons (`predict_time`, braking, `dynamic_horizon`);
+    - ``records``: the trajectory and the moving obstacles' positions, `timeout` / `dt` steps;
+    - ``planner``: one global plan on the map.
+    """
+    h, w = gm.cells.shape
+    ny, nx = BoundaryDistanceField.lattice_shape(h, w, sim.field_subdivisions)
+    points = ny * nx
+    bpp = BoundaryDistanceField.bytes_per_point(h, w, sim.field_subdivisions)
+    unknown = bool((gm.cells == 2).any())  # Cell.UNKNOWN
+    kept = 2 if unknown else 0  # fields alive while another is built (true + old seen map's)
+    # (+2 bytes per point: the boolean lattices the build starts from)
+    field = points * (bpp * (kept + 1) + BoundaryDistanceField.BUILD_BYTES_PER_POINT + 2)
+    n = _window_samples(planner.robot, planner.config.dt)
+    o = len(gm.dynamic)
+    samples = 8 * n * (planner.n_steps + 1) * DWA_ARRAYS_PER_SAMPLE_STEP
+    if o:
+        d = planner.n_dyn + 1
+        samples += 8 * n * d * (o * DWA_ARRAYS_PER_OBSTACLE_SAMPLE_STEP + DWA_ARRAYS_PER_SAMPLE_DYN_STEP)
+    steps = int(math.ceil(sim.timeout / planner.config.dt)) + 1
+    records = steps * (RECORD_BYTES_PER_STEP + 16 * o)
+    return {"field": field, "samples": samples, "records": records, "planner": h * w * PLANNER_BYTES_PER_CELL}
+
+
+def _gib(b: float) -> str:
+    return f"{b / 2**30:.2f} GiB" if b >= 2**30 else f"{b / 2**20:.0f} MiB"
+
+
+def check_memory(gm: GridMap, planner: DWAPlanner, sim: SimConfig) -> dict[str, int]:
+    """`episode_memory`, or a one-line `ParamError` naming the parameter behind the largest part when the
+    total exceeds `sim.memory_budget_mib`."""
+    est = episode_memory(gm, planner, sim)
+    total = sum(est.values())
+    budget = sim.memory_budget_mib * 2**20
+    if total <= budget:
+        return est
+    part = max(est, key=lambda k: est[k])
+    n = _window_samples(planner.robot, planner.config.dt)
+    why = {
+        "field": (
+            "field_subdivisions",
+            f"the distance field at field_subdivisions = {sim.field_subdivisions} on the {gm.width}x{gm.height} "
+            f"map would take {_gib(est['field'])}; lower field_subdivisions",
+        ),
+        "samples": (
+            "w_res" if planner.robot.w_res < planner.robot.v_res else "v_res",
+            f"{n} DWA samples per step (v_res = {planner.robot.v_res:g} m/s, w_res = {planner.robot.w_res:g} "
+            f"rad/s) would take {_gib(est['samples'])}; raise v_res / w_res",
+        ),
+        "records": (
+            "timeout",
+            f"recording {sim.timeout:g} s at dt = {planner.config.dt:g} s would take "
+            f"{_gib(est['records'])}; lower timeout",
+        ),
+        "planner": (
+            "map",
+            f"global planning on {gm.width}x{gm.height} cells would take {_gib(est['planner'])}",
+        ),
+    }[part]
+    raise ParamError(
+        why[0],
+        f"{why[1]} (the episode would need about {_gib(total)} in all, over memory_budget_mib = "
+        f"{sim.memory_budget_mib} MiB)",
+    )
+
+
 def simulate(
     gm: GridMap,
     global_planner: str = "improved",
@@ -245,6 +343,7 @@ def simulate(
             local_over[k] = v
     robot, dwa, sim = split_overrides(local_over, robot, dwa or default_config(local), sim)
     planner = make_local_planner(local, robot, dwa)
+    check_memory(gm, planner, sim)  # before anything of the map's size is allocated
     gplanner = make_planner(global_planner, glob_over)
     return _Simulation(gm, gplanner, global_planner, planner, sim, seed, record_steps).run()
 

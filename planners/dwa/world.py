@@ -36,9 +36,47 @@ from scipy.ndimage import distance_transform_edt
 
 from ..grid import Cell, DynamicObstacle, GridMap
 
+#: Lattice rows at a time when the offsets are taken from the feature transform (bounds the temporaries).
+_CHUNK_ROWS = 256
+
+
+class _LatticeView:
+    """``field.lattice[j, i]``: the exact lattice distances, computed from the stored offsets on access."""
+
+    def __init__(self, f: BoundaryDistanceField):
+        self._f = f
+        self.shape = f.off_y.shape
+
+    def __getitem__(self, ji: tuple) -> np.ndarray | float:
+        d = self._f._dist(*ji)
+        return float(d) if np.ndim(d) == 0 else d
+
 
 class BoundaryDistanceField:
-    """Distance (grid units) from any point to the union of the obstacle squares of `blocked` [H, W]."""
+    """Distance (grid units) from any point to the union of the obstacle squares of `blocked` [H, W].
+
+    Memory: the lattice has ``((H + 2)·k + 1) × ((W + 2)·k + 1)`` points. Instead of a float64 distance per
+    point (8 bytes) the field keeps the offset (two int16, or int32 on lattices over 32767 points a side) from
+    each point to its nearest obstacle lattice point, 4 bytes, and computes the distance on lookup with the
+    very arithmetic of scipy's `distance_transform_edt` (``sqrt((dy·h)² + (dx·h)²)``), so the values are
+    bit-identical to the float64 lattice. Building it needs `BUILD_BYTES_PER_POINT` more bytes per point for a
+    moment (scipy's int32 feature transform)."""
+
+    #: Bytes per lattice point kept after building (the offsets; 8 with int32 offsets).
+    BYTES_PER_POINT = 4
+    #: Extra transient bytes per lattice point while building, on top of the offsets: scipy's int32 feature
+    #: transform (8), while the offsets are filled from it. (Before that: the boolean lattice (1), scipy's
+    #: int64 copy of it (8) and its int8 copy (1), or the int8 copy and the feature transform: 10 at most.)
+    BUILD_BYTES_PER_POINT = 8
+
+    @staticmethod
+    def lattice_shape(h: int, w: int, subdivisions: int) -> tuple[int, int]:
+        k = int(subdivisions)
+        return (h + 2) * k + 1, (w + 2) * k + 1
+
+    @classmethod
+    def bytes_per_point(cls, h: int, w: int, subdivisions: int) -> int:
+        return cls.BYTES_PER_POINT * (2 if max(cls.lattice_shape(h, w, subdivisions)) > 32767 else 1)
 
     def __init__(self, blocked: np.ndarray, subdivisions: int = 10):
         if subdivisions < 1:
@@ -61,26 +99,55 @@ class BoundaryDistanceField:
 
         ylo, yhi = owners(h + 2)
         xlo, xhi = owners(w + 2)
-        fine = pad[np.ix_(ylo, xlo)] | pad[np.ix_(ylo, xhi)] | pad[np.ix_(yhi, xlo)] | pad[np.ix_(yhi, xhi)]
-        self.lattice = distance_transform_edt(~fine, sampling=self.step)
+        free = ~pad[np.ix_(ylo, xlo)]
+        free &= ~pad[np.ix_(ylo, xhi)]
+        free &= ~pad[np.ix_(yhi, xlo)]
+        free &= ~pad[np.ix_(yhi, xhi)]
+        ny, nx = free.shape
+        # (scipy allocates the int32 feature transform after it has dropped its int64 copy of the input)
+        ft = distance_transform_edt(free, sampling=self.step, return_distances=False, return_indices=True)
+        del free
+        odt = np.int16 if max(ny, nx) <= 32767 else np.int32
+        self.off_y = np.empty((ny, nx), dtype=odt)
+        self.off_x = np.empty((ny, nx), dtype=odt)
+        cols = np.arange(nx, dtype=np.int32)[None, :]
+        for j0 in range(0, ny, _CHUNK_ROWS):
+            j1 = min(j0 + _CHUNK_ROWS, ny)
+            self.off_y[j0:j1] = ft[0, j0:j1] - np.arange(j0, j1, dtype=np.int32)[:, None]
+            self.off_x[j0:j1] = ft[1, j0:j1] - cols
+        del ft
         self.blocked = blocked.copy()
+
+    @property
+    def nbytes(self) -> int:
+        return self.off_y.nbytes + self.off_x.nbytes
+
+    @property
+    def lattice(self) -> _LatticeView:
+        """The lattice distances, indexed ``[j, i]`` (computed on access; see the class docstring)."""
+        return _LatticeView(self)
+
+    def _dist(self, j: np.ndarray, i: np.ndarray) -> np.ndarray:
+        # scipy: dt = float64(ft - indices); dt[axis] *= sampling; dt *= dt; sqrt(dt[0] + dt[1])
+        dy = self.off_y[j, i].astype(np.float64) * self.step
+        dx = self.off_x[j, i].astype(np.float64) * self.step
+        return np.sqrt(dy * dy + dx * dx)
 
     def __call__(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Bilinear interpolation of the exact lattice distances at points (x, y) in grid units."""
         x = np.asarray(x, dtype=np.float64)
         y = np.asarray(y, dtype=np.float64)
-        ny, nx = self.lattice.shape
+        ny, nx = self.off_y.shape
         u = np.minimum(np.maximum((x - self.x0) * self.k, 0.0), nx - 1.000001)
         v = np.minimum(np.maximum((y - self.y0) * self.k, 0.0), ny - 1.000001)
         i = u.astype(np.intp)
         j = v.astype(np.intp)
         fu = u - i
         fv = v - j
-        L = self.lattice
-        d00 = L[j, i]
-        d01 = L[j, i + 1]
-        d10 = L[j + 1, i]
-        d11 = L[j + 1, i + 1]
+        d00 = self._dist(j, i)
+        d01 = self._dist(j, i + 1)
+        d10 = self._dist(j + 1, i)
+        d11 = self._dist(j + 1, i + 1)
         return (d00 * (1 - fu) + d01 * fu) * (1 - fv) + (d10 * (1 - fu) + d11 * fu) * fv
 
 
@@ -204,7 +271,12 @@ class World:
         self.unknown_seen = np.zeros(len(self.unknown_cells), dtype=bool)
         self.local_blocked = (cells == Cell.OBSTACLE) | (cells == Cell.STEP)
         self.true_field = BoundaryDistanceField(self.true_blocked, self.subdivisions)
-        self.local_field = BoundaryDistanceField(self.local_blocked, self.subdivisions)
+        # Without unknown cells the robot's local map is the truth: one field serves both (half the memory).
+        self.local_field = (
+            self.true_field
+            if not len(self.unknown_cells)
+            else BoundaryDistanceField(self.local_blocked, self.subdivisions)
+        )
         self.moving = resolve_dynamic(gm.dynamic, self.res, seed)
         self._radii = np.array([m.radius for m in self.moving], dtype=np.float64)
         self._pos_cache: tuple[float, np.ndarray] = (math.nan, np.zeros((0, 2)))
