@@ -30,6 +30,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--edits", type=int, default=30, help="edits per map (default 30)")
     p.add_argument("--seconds", type=float, default=60.0, help="playback duration in seconds (default 60)")
     p.add_argument("--big-map", type=Path, default=BOSTON, help="the 256x256 map (default Boston_0_256)")
+    p.add_argument(
+        "--sizes",
+        type=int,
+        nargs="+",
+        metavar="N",
+        help="instead: load an NxN random map (0.05 m/cell) into a running dashboard per size, each in its own "
+        "process; report load time, bytes sent to one websocket client, peak RSS and edit -> both paths redrawn",
+    )
     p.add_argument("--json", action="store_true")
 
 
@@ -125,7 +133,92 @@ def playback(gm, seconds: float) -> dict[str, float]:
         server.stop()
 
 
+def large_map(n: int, redraw_timeout: float = 600.0) -> dict[str, float]:
+    """One size, in this process (see `--sizes`)."""
+    import resource
+
+    from app.dashboard.server import create_dashboard
+    from app.dashboard.state import Tool
+    from app.dashboard.wsclient import ViserWsClient
+    from planners.grid import Cell, empty_map, random_map
+
+    server, dash = create_dashboard(empty_map(20, 20, start=(0, 0), goal=(19, 19)), port=_free_port())
+    client = ViserWsClient(server.get_port())
+    try:
+        end = time.monotonic() + 30
+        while not server.get_clients() and time.monotonic() < end:
+            time.sleep(0.05)
+        client.quiet(0.5)
+        gm = random_map(n, n, 0.2, 1, resolution=0.05)
+        b0 = client.bytes_received
+        t0 = time.perf_counter()
+        assert dash.state.load_map(gm).ok
+        load_server = time.perf_counter() - t0
+        client.quiet(1.0, timeout=600)
+        load_bytes = client.bytes_received - b0
+        load_s = time.perf_counter() - t0 - 1.0  # minus the quiet second
+        drawn = threading.Event()
+        dash.on_paths_drawn(lambda v: drawn.set() if v >= dash.state.version else None)
+        free = np.argwhere(dash.state.gm.cells == Cell.FREE)
+        y, x = (int(v) for v in free[len(free) // 2])
+        b1 = client.bytes_received
+        drawn.clear()
+        t1 = time.perf_counter()
+        dash.state.apply_tool(Tool.OBSTACLE, (x, y))
+        ok = drawn.wait(redraw_timeout)
+        edit_s = time.perf_counter() - t1 if ok else float("nan")
+        client.quiet(0.5)
+        return {
+            "size": n,
+            "cells": n * n,
+            "textured": bool(dash.textured),
+            "load_server_s": load_server,
+            "load_s": load_s,
+            "load_bytes": load_bytes,
+            "edit_bytes": client.bytes_received - b1,
+            "edit_to_redraw_s": edit_s,
+            "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        }
+    finally:
+        client.close()
+        dash.close()
+        server.stop()
+
+
+def _sizes(args: argparse.Namespace) -> int:
+    import subprocess
+    import sys
+
+    rows = []
+    for n in args.sizes:
+        code = f"import json; from app.benches.ui import large_map; print('ROW', json.dumps(large_map({int(n)})))"
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
+        line = next((ln for ln in out.stdout.splitlines() if ln.startswith("ROW ")), None)
+        if line is None:
+            print(f"{n}x{n}: failed: {out.stderr.strip().splitlines()[-1:]}")
+            continue
+        rows.append(json.loads(line[4:]))
+    if args.json:
+        print(json.dumps(rows, indent=2))
+        return 0
+    print(
+        "Large random maps (density 0.2, 0.05 m/cell) loaded into a running dashboard, one websocket client"
+    )
+    print(
+        f"{'size':>11}{'drawn as':>9}{'load s':>8}{'sent MB':>9}{'peak RSS MiB':>14}{'edit->redraw s':>16}{'edit sent kB':>14}"
+    )
+    for r in rows:
+        print(
+            f"{r['size']:>5}x{r['size']:<5}{'tiles' if r['textured'] else 'mesh':>9}{r['load_s']:>8.1f}"
+            f"{r['load_bytes'] / 1e6:>9.1f}{r['peak_rss_mib']:>14.0f}{r['edit_to_redraw_s']:>16.1f}"
+            f"{r['edit_bytes'] / 1e3:>14.0f}"
+        )
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
+    if args.sizes:
+        return _sizes(args)
     from app.dashboard.state import MAPS_DIR
     from planners import io
 
