@@ -230,6 +230,8 @@ def test_bad_inputs():
         simulate(gm, config={"predict_time": 0})
     with pytest.raises(ParamError, match=r"^v_res:"):
         simulate(gm, config={"v_res": 0})
+    with pytest.raises(ParamError, match=r"^seed: must be 0 or more"):
+        simulate(gm, seed=-1)  # the library refuses it too, not only the CLI (issue 11)
     with pytest.raises(ParamError, match=r"^critics:"):
         simulate(gm, config={"critics": "heading,obstacle"})
     with pytest.raises(ParamError, match=r"^local:"):

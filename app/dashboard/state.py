@@ -31,6 +31,7 @@ import yaml
 # The bundled maps: maps/*.yaml and the MovingAI benchmark maps (app/paths.py); they are never overwritten
 # without an explicit confirmation. Looked up here at call time, so a test can point them elsewhere.
 from app.paths import MAPS_DIR, MOVINGAI_DIR
+from planners import safe_yaml
 from planners.grid import Cell, DynamicObstacle, GridMap, MapError, random_map
 from planners.io import remove_stale_temps, write_atomic
 from planners.params import ParamError, as_dict, param, with_overrides
@@ -53,12 +54,12 @@ class DashboardConfig:
         help="How many edits undo can take back.",
     )
     upload_limit_kb: int = param(
-        4096,
+        16384,
         lo=1,
         hi=262144,
         unit="KiB",
-        source="our choice: a 4096x4096 MovingAI map (the importers' limit) is ~16 MiB; "
-        "4 MiB covers every benchmark map (the 512x512 ones are ~260 KiB)",
+        source="issue 11: a 2048x2048 site map is 4.2 MB as PGM or .map text and 12.6 MB as RGB PPM; 16 MiB "
+        "admits each, equals planners.limits' max_unpacked_bytes, and is enforced while the parts arrive",
         help="Largest accepted upload.",
     )
     texture_above_cells: int = param(
@@ -774,8 +775,8 @@ class AppState:
         pp = self._draft_file("restore-params")
         if pp.exists():
             try:
-                params = yaml.safe_load(pp.read_text()) or {}
-            except (OSError, yaml.YAMLError):
+                params = safe_yaml.load(pp.read_text()) or {}
+            except (OSError, ValueError, yaml.YAMLError):  # ValueError: safe_yaml's YamlInputError
                 params = {}
         out = self.load_map(gm, None)
         if out.ok and params:

@@ -333,6 +333,8 @@ def simulate(
     With `record_steps` each DWA `StepResult` is kept in ``episode.config['_steps']`` (tests only)."""
     if not isinstance(seed, int) or isinstance(seed, bool):
         raise ParamError("seed", f"must be an integer, got {seed!r}")
+    if seed < 0:
+        raise ParamError("seed", f"must be 0 or more (numpy's seeds are non-negative), got {seed}")
     gm.validate()
     local_over: dict[str, Any] = {}
     glob_over = dict(global_overrides or {})
