@@ -107,8 +107,10 @@ class UploadGuard:
 
     def _too_large(self, filename: str, component: str, nbytes: int, how: str) -> str:
         lim = self.limit_of(component)
-        name = self._names.get(component, "the upload limit")
-        return f"{filename or 'upload'}: {how} {nbytes / 1024:.0f} KiB exceeds {name} of {lim // 1024} KiB"
+        name = self._names.get(component, "")
+        setting = f" ({name})" if name else ""
+        # The same words as AppState.upload's refusal, so that a user sees one message for one limit.
+        return f"{filename or 'upload'}: {how} {nbytes / 1024:.0f} KiB exceeds the upload limit of {lim // 1024} KiB{setting}"
 
     def _on_start(self, client_id: Any, message: vm.FileTransferStartUpload) -> None:
         src = message.source_component_uuid
