@@ -48,7 +48,6 @@ counted in neither (only in `time_ms`); `expanded_mask` = the cells some ant vis
 
 from __future__ import annotations
 
-import functools
 import math
 import time
 from dataclasses import dataclass
@@ -60,7 +59,8 @@ from .base import PlanResult, register
 from .grid import GridMap
 from .params import param
 from .planning_grid import planning_grid
-from .stochastic_common import DIRS, compile_kernels, move_table, stochastic_result
+from .stochastic_common import DIRS, move_table, stochastic_result
+from .warmup import ensure_for
 
 _ETA_FLOOR = 0.01  # distance floor of η = 1/d: the goal cell gets η = 100
 _DIR_INDEX = np.full((3, 3), -1, np.int64)
@@ -556,16 +556,15 @@ def _colony(
     return cells, moves, cands, mask
 
 
-@functools.cache
-def _compile() -> None:
-    compile_kernels()
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the colony's kernels on a tiny map; see `planners.warmup`."""
     b = np.zeros((3, 3), np.bool_)
     b[1, 1] = True
     _colony(b, (0, 0), (2, 2), ACOGAConfig(ants=3, iterations=2, ga_generations=2, mutation_rate=1.0), True)
 
 
 def _plan(name: str, c: ACOConfig, ga: bool, gm: GridMap, start, goal) -> PlanResult:
-    _compile()
+    ensure_for(name)
     t0 = time.perf_counter()
     pg = planning_grid(gm, start, goal)
     blocked = np.ascontiguousarray(pg.blocked, dtype=np.bool_)

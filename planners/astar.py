@@ -19,7 +19,8 @@ from .base import PlanResult, register
 from .grid import GridMap
 from .params import param
 from .planning_grid import PlanningGrid, crossings_along, planning_grid
-from .search_kernel import ensure_compiled, run_search
+from .search_kernel import run_search
+from .warmup import ensure_for
 
 _HEUR = ("euclidean", "manhattan", "chebyshev", "octile")
 _CORNER = ("allow", "nocut")
@@ -59,7 +60,7 @@ def grid_search_plan(
     heuristic: str,
     corner: str,
 ) -> PlanResult:
-    ensure_compiled()
+    ensure_for(name)
     t0 = time.perf_counter()
     pg = planning_grid(gm, start, goal)
     found, cells, cost, expanded, generated, closed = run_search(

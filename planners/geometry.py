@@ -350,3 +350,16 @@ def polyline_cells(blocked: np.ndarray, path: np.ndarray) -> np.ndarray:
     for a, c in zip(p[:-1], p[1:]):
         m = _segment_cells(b, float(a[0]), float(a[1]), float(c[0]), float(c[1]), out, m)
     return out[:m].copy()
+
+
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the kernels that Python code calls, with the argument types it
+    passes (C-contiguous bool masks, float coordinates); see `planners.warmup`."""
+    b = np.zeros((4, 4), np.bool_)
+    b[1, 1] = True
+    los_exact(b, 0.0, 0.0, 3.0, 3.0)
+    los_clear(b, 0.0, 0.0, 3.0, 3.0, 0.0)
+    segment_clearance(b, 0.0, 0.0, 3.0, 3.0, 1.0)
+    grid_crossings(0.0, 0.0, 3.0, 2.0)
+    path_clearance(b, np.array([[0.0, 0.0], [3.0, 3.0]]))
+    polyline_cells(b, np.array([[0.0, 0.0], [0.5, 1.5], [3.0, 3.0]]))

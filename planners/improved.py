@@ -32,8 +32,9 @@ from .base import PlanResult, register
 from .grid import GridMap
 from .params import ParamError, param
 from .planning_grid import planning_grid
-from .search_kernel import ensure_compiled, run_search
+from .search_kernel import run_search
 from .smoothing import smooth
+from .warmup import ensure_for
 
 
 @dataclass(frozen=True)
@@ -171,7 +172,7 @@ class ImprovedAStar:
 
     def plan(self, gm: GridMap, start=None, goal=None) -> PlanResult:
         c = self.config
-        ensure_compiled()
+        ensure_for(self.name)
         t0 = time.perf_counter()
         pg = planning_grid(gm, start, goal)
         extra = None

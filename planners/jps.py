@@ -44,7 +44,8 @@ from .base import PlanResult, register
 from .grid import GridMap
 from .open_list import new_open_list, pop, push
 from .planning_grid import planning_grid
-from .search_kernel import N8_DX, N8_DY, ensure_compiled
+from .search_kernel import N8_DX, N8_DY
+from .warmup import ensure_for
 
 OPEN, CLOSED = 1, 2
 SQRT2 = math.sqrt(2.0)
@@ -221,14 +222,20 @@ def jps_path(blocked: np.ndarray, start, goal):
     return True, np.array(cells, dtype=np.int64), float(g[gy * W + gx]), int(expanded), int(generated), closed
 
 
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the jump point search on a tiny map; see `planners.warmup`."""
+    b = np.zeros((4, 4), dtype=bool)
+    b[1, 1] = True
+    jps_path(b, (0, 0), (3, 3))
+
+
 @register("jps", JPSConfig, "Jump Point Search (Harabor & Grastien 2011), no corner cutting: optimal like A*")
 class JumpPointSearch:
     def __init__(self, config: JPSConfig | None = None):
         self.config = config or JPSConfig()
 
     def plan(self, gm: GridMap, start=None, goal=None) -> PlanResult:
-        ensure_compiled()
-        jps_path(np.zeros((2, 2), dtype=bool), (0, 0), (1, 1))  # compile outside the timing
+        ensure_for(self.name)
         t0 = time.perf_counter()
         pg = planning_grid(gm, start, goal)
         found, cells, cost, expanded, generated, closed = jps_path(pg.blocked, pg.start, pg.goal)

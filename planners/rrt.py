@@ -33,7 +33,6 @@ expanded <= generated <= `iterations`; `expanded_mask` = the cells holding a tre
 
 from __future__ import annotations
 
-import functools
 import math
 import time
 from dataclasses import dataclass
@@ -46,7 +45,8 @@ from .geometry import los_exact, polyline_cells
 from .grid import GridMap
 from .params import param
 from .planning_grid import planning_grid
-from .stochastic_common import compile_kernels, stochastic_result
+from .stochastic_common import stochastic_result
+from .warmup import ensure_for
 
 _BLOCK = 256  # iterations per kernel call (random numbers are drawn per block)
 
@@ -286,9 +286,8 @@ def _best_goal_parent(blocked, nodes, cost, n, goal_x, goal_y, radius):
     return best
 
 
-@functools.cache
-def _compile() -> None:
-    compile_kernels()
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the tree's kernels on a tiny map; see `planners.warmup`."""
     b = np.zeros((3, 3), np.bool_)
     _run_tree(b, (0, 0), (2, 2), 8, 1.0, 0.5, True, 1.0, 0.0, 0)
     _run_tree(b, (0, 0), (2, 2), 8, 1.0, 0.5, False, 0.0, 0.0, 0)
@@ -372,7 +371,7 @@ def gamma_star(blocked: np.ndarray) -> float:
 
 
 def _plan(name: str, cfg, star: bool, gm: GridMap, start, goal) -> PlanResult:
-    _compile()
+    ensure_for(name)
     t0 = time.perf_counter()
     pg = planning_grid(gm, start, goal)
     blocked = np.ascontiguousarray(pg.blocked, dtype=np.bool_)

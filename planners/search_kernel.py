@@ -595,19 +595,13 @@ def run_search(
     return found, cells, cost, int(expanded), int(generated), closed
 
 
-_COMPILED = False
-
-
-def ensure_compiled() -> None:
-    """Compile (or load from numba's cache) every kernel variant once, so planners' `time_ms` measures the
-    search and not the JIT. Cheap after the first call in a process; the dashboard runs it in a thread."""
-    global _COMPILED
-    if _COMPILED:
-        return
-    from .geometry import los_clear, los_exact, path_clearance
-
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the search kernel with the argument types `run_search` passes
+    (both the plain and the adaptive variant); see `planners.warmup`."""
     b = np.zeros((4, 4), bool)
     b[1, 1] = True
+    level = np.zeros((4, 4), np.int64)
+    level[3, 0] = 1
     for adaptive in (False, True):
         run_search(
             b,
@@ -616,18 +610,11 @@ def ensure_compiled() -> None:
             heuristic="euclidean",
             corner_nocut=True,
             extra=np.zeros((4, 4)),
+            level=level,
+            enter=np.where(level > 0, 0.5, 0.0),
             use_p_weight=adaptive,
             p_floor=0.1,
             adaptive=adaptive,
             th2=0.5,
             th3=0.1,
         )
-    los_exact(b, 0.0, 0.0, 3.0, 3.0)
-    los_clear(b, 0.0, 0.0, 3.0, 3.0, 0.0)
-    path_clearance(b, np.array([[0.0, 0.0], [3.0, 3.0]]))
-    from .smoothing import smooth
-
-    cells = np.array([[0, 0], [0, 1], [0, 2], [1, 3], [2, 3], [3, 3]])
-    for clearance in (0.0, 0.05):
-        smooth(cells, b, clearance=clearance, refine_passes=1, corridor=2)
-    _COMPILED = True

@@ -322,3 +322,13 @@ def smooth(
     if corridor > 0:
         pts = corridor_shortest(pts, vis.blocked, corridor, clearance=clearance, graze=graze)
     return pts
+
+
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the smoothing kernels as the improved A* calls them (without and
+    with a clearance, with vertex refinement and the corridor search); see `planners.warmup`."""
+    b = np.zeros((4, 4), np.bool_)
+    b[1, 1] = True
+    cells = np.array([[0, 0], [0, 1], [0, 2], [1, 3], [2, 3], [3, 3]])
+    for clearance in (0.0, 0.05):
+        smooth(cells, b, clearance=clearance, refine_passes=1, corridor=2)

@@ -56,7 +56,6 @@ evaluated waypoint.
 
 from __future__ import annotations
 
-import functools
 import math
 import time
 from dataclasses import dataclass
@@ -69,7 +68,8 @@ from .geometry import grid_crossings, los_exact, polyline_cells
 from .grid import GridMap
 from .params import ParamError, param
 from .planning_grid import planning_grid
-from .stochastic_common import compile_kernels, stochastic_result
+from .stochastic_common import stochastic_result
+from .warmup import ensure_for
 
 
 @dataclass(frozen=True)
@@ -319,16 +319,15 @@ def sparrow_search(
     return B.reshape(k, 2), badB, ev
 
 
-@functools.cache
-def _compile() -> None:
-    compile_kernels()
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the swarm's kernels on a tiny map; see `planners.warmup`."""
     b = np.zeros((3, 3), np.bool_)
     for improved in (False, True):
         sparrow_search(b, (0, 0), (2, 2), ISSAConfig(population=4, iterations=2, waypoints=1), improved)
 
 
 def _plan(name: str, c: SSAConfig, improved: bool, gm: GridMap, start, goal) -> PlanResult:
-    _compile()
+    ensure_for(name)
     t0 = time.perf_counter()
     pg = planning_grid(gm, start, goal)
     blocked = np.ascontiguousarray(pg.blocked, dtype=np.bool_)

@@ -62,8 +62,8 @@ def polyline_ok(blocked, pts) -> bool:
     return True
 
 
-def compile_kernels() -> None:
-    """Compile (or load from numba's cache) the shared kernels on a tiny map, before any timing starts."""
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the shared kernels on a tiny map; see `planners.warmup`."""
     b = np.zeros((3, 3), np.bool_)
     b[1, 1] = True
     move_table(b, DIRS, False)

@@ -40,7 +40,8 @@ from .geometry import los_exact, polyline_cells
 from .grid import GridMap
 from .open_list import new_open_list, pop, push
 from .planning_grid import planning_grid
-from .search_kernel import N8_DX, N8_DY, ensure_compiled
+from .search_kernel import N8_DX, N8_DY
+from .warmup import ensure_for
 
 OPEN, CLOSED = 1, 2
 
@@ -162,9 +163,14 @@ def theta_path(blocked: np.ndarray, start, goal, lazy: bool):
     return True, verts, length, int(expanded), int(generated), closed
 
 
+def warm_up() -> None:
+    """Compile (or load from numba's cache) Theta* and Lazy Theta* on a tiny map; see `planners.warmup`."""
+    for lazy in (False, True):
+        theta_path(np.zeros((2, 2), dtype=bool), (0, 0), (1, 1), lazy)
+
+
 def _plan(name: str, gm: GridMap, start, goal, lazy: bool) -> PlanResult:
-    ensure_compiled()
-    theta_path(np.zeros((2, 2), dtype=bool), (0, 0), (1, 1), lazy)  # compile outside the timing
+    ensure_for(name)
     t0 = time.perf_counter()
     pg = planning_grid(gm, start, goal)
     found, path, cost, expanded, generated, closed = theta_path(pg.blocked, pg.start, pg.goal, lazy)

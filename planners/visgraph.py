@@ -59,7 +59,7 @@ from .grid import GridMap
 from .open_list import new_open_list, pop, push
 from .params import param
 from .planning_grid import planning_grid
-from .search_kernel import ensure_compiled
+from .warmup import ensure_for
 
 OPEN, CLOSED = 1, 2
 
@@ -242,8 +242,8 @@ def _search(blocked, px, py, qx, qy, taut):
 
 # ------------------------------------------------------------------------------------------ cells of a path
 # ------------------------------------------------------------------------------------------ the planner
-def _warm_up() -> None:
-    """Compile (or load from numba's cache) the kernels on a tiny map, so `time_ms` excludes the JIT."""
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the kernels on a tiny map; see `planners.warmup`."""
     b = np.zeros((3, 3), dtype=bool)
     b[1, 1] = True
     x, y, qx, qy = convex_corners(b)
@@ -278,8 +278,7 @@ class VisGraph:
         self.config = config or VisGraphConfig()
 
     def plan(self, gm: GridMap, start=None, goal=None) -> PlanResult:
-        ensure_compiled()
-        _warm_up()
+        ensure_for(self.name)
         t0 = time.perf_counter()
         pg = planning_grid(gm, start, goal)
         path, cost, expanded, generated = visgraph_path(pg.blocked, pg.start, pg.goal, self.config.taut)

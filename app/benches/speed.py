@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from planners.base import make_planner
-from planners.search_kernel import ensure_compiled
+from planners.warmup import ensure
 
 NAME = "speed"
 HELP = "Median planning time of astar, dijkstra and improved vs pyastar2d on map1 and MovingAI maps."
@@ -69,7 +69,7 @@ def _pyastar(gm):
 
 
 def run(args: argparse.Namespace) -> int:
-    ensure_compiled()
+    ensure("search", "geometry", "smoothing")
     movingai = Path(args.movingai)
     rows = []
     for name in MAPS:

@@ -463,9 +463,9 @@ def _warm_up(planners: list[str]) -> tuple[list[str], dict[str, str]]:
     """One untimed run of every planner on map1 (numba compiles here, before any fork or timing); a
     planner whose warm-up fails is left out with the reason."""
     from planners.io import load_map
-    from planners.search_kernel import ensure_compiled
+    from planners.warmup import jobs_for, run_jobs
 
-    ensure_compiled()
+    run_jobs(jobs_for(planners))
     gm = load_map(MAPS_DIR / f"{TABLE3_MAP}.yaml")
     ok, failed = [], {}
     for n in planners:

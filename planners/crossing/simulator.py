@@ -828,3 +828,15 @@ def plan_crossing(
     else:
         reason = ""
     return CrossingPlan(h, g.h_max, cls, chosen, reason == "", reason, steps, sim, length)
+
+
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the simulator's kernels: one crossing of a 0.1 m step, as the
+    Crossing tab and the step costs of the planners run it; see `planners.warmup`."""
+    from .classify import classify
+    from .geometry import load_geometry
+    from .strategies import Scene, strategy_steps
+
+    g = load_geometry()
+    scene = Scene(height=0.1, x_step=1.0)
+    simulate(strategy_steps(classify(0.1, g.h_max), scene, g), scene, g)

@@ -586,3 +586,13 @@ class _Simulation:
             steps=n_steps,
             wall_s=time.perf_counter() - wall0,
         )
+
+
+def warm_up() -> None:
+    """A short fused episode of each local planner on a small empty map (the Playback tab's path through the
+    global planner and the DWA); see `planners.warmup`."""
+    from ..grid import empty_map
+
+    gm = empty_map(8, 8, start=(1, 1), goal=(6, 6))
+    for local in ("dwa", "improved-dwa"):
+        simulate(gm, "improved", local, seed=0)
