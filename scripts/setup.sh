@@ -29,3 +29,5 @@ if [ "$want_test" = 1 ] && ! command -v chromium >/dev/null 2>&1; then
     sudo apt-get update -qq && sudo DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null
   fi
 fi
+# Compile every numba kernel into the cache now, so the first plan and the dashboard never wait for it.
+.venv/bin/trenchnav warmup

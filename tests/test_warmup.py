@@ -127,3 +127,36 @@ def test_preparation_waits_only_for_the_jobs_a_planner_needs():
     gate.set()
     assert prep.wait(("aco",), timeout=5)
     assert order == ["a", "b"]
+
+
+def test_warmup_command_compiles_into_a_cold_cache_then_is_already_warm(tmp_path):
+    """`trenchnav warmup` twice on an empty NUMBA_CACHE_DIR: the first run compiles every kernel and writes
+    the cache; the second loads everything from it and says so."""
+    import json
+    import os
+    import re
+    import subprocess
+    import sys
+
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba-cache")}
+    root = Path(__file__).resolve().parents[1]
+    cmd = [sys.executable, "-m", "app.cli", "warmup"]
+    first = subprocess.run([*cmd, "--json"], cwd=root, env=env, capture_output=True, text=True, timeout=600)
+    assert first.returncode == 0, first.stderr
+    out = json.loads(first.stdout)
+    n = sum(1 for d in all_dispatchers().values() if d.targetoptions.get("inline") != "always")
+    assert out["kernels"] == n
+    assert out["compiled"] == n and out["loaded"] == 0, out["summary"]
+    assert not out["already_warm"]
+    assert all(j["status"] in ("compiled", "nothing to compile") for j in out["jobs"]), out["jobs"]
+    assert list((tmp_path / "numba-cache").rglob("*.nbi")), "nothing was written to NUMBA_CACHE_DIR"
+
+    second = subprocess.run(cmd, cwd=root, env=env, capture_output=True, text=True, timeout=600)
+    assert second.returncode == 0, second.stderr
+    line = second.stdout.strip().splitlines()[-1]
+    m = re.fullmatch(
+        r"(\d+) kernels ready: 0 compiled in 0\.0 s, (\d+) loaded from cache in [\d.]+ s \(already warm\)",
+        line,
+    )
+    assert m, line
+    assert int(m[1]) == int(m[2]) == n
