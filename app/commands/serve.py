@@ -6,7 +6,6 @@ import argparse
 import errno
 import socket
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -66,18 +65,6 @@ def default_map_path() -> Path | None:
     return p if p.exists() else None
 
 
-def warm_up() -> None:
-    """Compile the planners' numba kernels on a tiny map, off the page's critical path."""
-    try:
-        from planners.base import make_planner, planner_names
-
-        gm = empty_map(8, 8, start=(0, 0), goal=(7, 7))
-        for name in planner_names():
-            make_planner(name).plan(gm)
-    except Exception as e:  # warm-up is an optimisation; the panel reports real failures
-        print(f"trenchnav serve: warning: warm-up failed: {type(e).__name__}: {e}", file=sys.stderr)
-
-
 def run(args: argparse.Namespace) -> int:
     from app.dashboard.server import create_dashboard
     from app.dashboard.state import DashboardConfig, default_drafts_dir
@@ -96,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     check_port_free(args.host, args.port)
-    threading.Thread(target=warm_up, name="jit-warm-up", daemon=True).start()
+    # The dashboard prepares the numba kernels itself (planners.warmup.Preparation): the map shows at once.
     server, dash = create_dashboard(
         gm,
         host=args.host,

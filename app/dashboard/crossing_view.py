@@ -154,8 +154,15 @@ class CrossingPanel:
         self.scrub.on_update(_guard(self._on_scrub))
         from .planning import LatestWorker
 
+        prep = getattr(dash, "prep", None)
+
+        def compute(req: CrossRequest) -> dict[str, Any]:
+            if prep is not None:  # the simulator's kernels come after the first view's (planners.warmup)
+                prep.wait(("crossing",))
+            return run_crossing(req)
+
         self.worker: LatestWorker[CrossRequest, dict[str, Any]] = LatestWorker(
-            run_crossing, self._deliver, debounce_s=0.15, name="crossing-worker"
+            compute, self._deliver, debounce_s=0.15, name="crossing-worker"
         )
         self._key = 0
         self.request()

@@ -17,7 +17,7 @@ import itertools
 import sys
 import threading
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +26,7 @@ import viser
 
 from planners.grid import GridMap
 from planners.params import specs
+from planners.warmup import JOBS, Job, Preparation
 
 from . import geometry as geo
 from .planning import (
@@ -101,9 +102,12 @@ def _guard(fn: Callable[..., Any]) -> Callable[..., Any]:
 class Dashboard:
     """Builds the GUI and the scene on `server` for `state`, and keeps them in sync with it."""
 
-    def __init__(self, state: AppState, server: viser.ViserServer):
+    def __init__(self, state: AppState, server: viser.ViserServer, prep: Preparation | None = None):
         self.state = state
         self.server = server
+        # The numba kernels, compiled or loaded from the cache in a background thread (first-view jobs
+        # first): the map is drawn at once, and each plan waits only for the kernels its planners need.
+        self.prep = prep if prep is not None else Preparation(JOBS)
         self._view_lock = threading.RLock()
         self._grid_handle: Any = None
         self._grid_shape: tuple[int, int, float] | None = None
@@ -127,10 +131,13 @@ class Dashboard:
         # the extras' columns and paths follow when they are done (keyed by a request counter, so only the
         # latest extras request is delivered).
         self.worker: LatestWorker[PlanRequest, PlanOutcome] = LatestWorker(
-            run_planners, self._deliver, debounce_s=state.config.debounce_ms / 1000.0, name="plan-worker"
+            self._plan_when_ready,
+            self._deliver,
+            debounce_s=state.config.debounce_ms / 1000.0,
+            name="plan-worker",
         )
         self.extra_worker: LatestWorker[tuple[int, PlanRequest], tuple[int, PlanOutcome]] = LatestWorker(
-            run_versioned,
+            self._plan_extras_when_ready,
             self._deliver_extra,
             debounce_s=state.config.debounce_ms / 1000.0,
             name="extra-plan-worker",
@@ -142,6 +149,8 @@ class Dashboard:
         self._build_gui()
         self._redraw_map()
         self._redraw_paths()
+        self.prep.on_progress(lambda *_: self._refresh_status())
+        self.prep.start()
         state.subscribe(self._on_state_change)
         self._request_plan()
 
@@ -675,6 +684,30 @@ class Dashboard:
             self._sync_param_widgets()
         self._request_plan()
 
+    def _needs(self, req: PlanRequest) -> tuple[str, ...]:
+        """What a plan request waits for: its planners' kernels, and the crossing simulator's on a map with
+        steps (their crossing costs)."""
+        return (*req.planners, *(("steps",) if req.gm.steps().any() else ()))
+
+    def _plan_when_ready(self, req: PlanRequest) -> PlanOutcome:
+        # The wait is outside `run_planners`' clock: compiling is never reported as planning time.
+        self.prep.wait(self._needs(req))
+        return run_planners(req)
+
+    def _plan_extras_when_ready(self, job: tuple[int, PlanRequest]) -> tuple[int, PlanOutcome]:
+        self.prep.wait(self._needs(job[1]))
+        return run_versioned(job)
+
+    def prep_status(self) -> str:
+        """The preparation's line for the Planning tab's status ("" once every kernel is ready)."""
+        p = self.prep
+        if p.complete:
+            return ""
+        doing = f" — {p.title(p.current)}" if p.current else ""
+        if not p.ready((BASE, IMPROVED)):
+            return f"**Preparing the planners (first start only): {p.done} of {p.total}**{doing}…"
+        return f"Preparing the other planners in the background (first start only): {p.done} of {p.total}{doing}…"
+
     def planners_to_run(self) -> tuple[str, ...]:
         return tuple(n for n in (BASE, IMPROVED, *self._extra) if n in self.planner_names)
 
@@ -814,12 +847,20 @@ class Dashboard:
             # table and status
             if out is None:
                 self.table.content = "<p>planning…</p>"
-                self.status_md.content = "planning…"
             else:
                 header, rows = metrics_rows(out, base=BASE, improved=IMPROVED, extra=tuple(self._extra))
                 self.table.content = table_html(header, rows, table_id="metrics-table")
-                lines = status_lines(out, planners)
-                self.status_md.content = (
+            self._refresh_status()
+
+    def _refresh_status(self) -> None:
+        """The Planning tab's status: the plan's messages (or "planning…"), and the preparation's progress."""
+        with self._view_lock:
+            out = self.outcome
+            if out is None:
+                text = "planning…"
+            else:
+                lines = status_lines(out, self.planners_to_run())
+                text = (
                     "\n\n".join(f"**{ln}**" for ln in lines)
                     if lines
                     else f"Both paths found; planned in {out.elapsed_ms:.1f} ms."
@@ -830,7 +871,13 @@ class Dashboard:
                     if n not in out.results and n not in out.errors and "map" not in out.errors
                 ]
                 if waiting:
-                    self.status_md.content += f"\n\nStill planning: {', '.join(waiting)}…"
+                    text += f"\n\nStill planning: {', '.join(waiting)}…"
+            prep = self.prep_status()
+            if prep:
+                blocking = out is None and not self.prep.ready((BASE, IMPROVED))
+                text = prep if blocking else f"{text}\n\n{prep}"
+            if self.status_md.content != text:
+                self.status_md.content = text
 
     def reset_camera(self, client: viser.ClientHandle) -> None:
         """Point a client's camera back at the whole map (the crossing view moves it)."""
@@ -880,8 +927,10 @@ def create_dashboard(
     drafts_dir: Path | None = None,
     config: Any = None,
     source_path: Path | None = None,
+    warmup_jobs: Sequence[Job] | None = None,
 ) -> tuple[viser.ViserServer, Dashboard]:
-    """Start a viser server on host:port with a dashboard for `gm`. The caller checks the port first."""
+    """Start a viser server on host:port with a dashboard for `gm`. The caller checks the port first.
+    `warmup_jobs` (default `planners.warmup.JOBS`) are the kernel preparations the dashboard runs."""
     from .state import DashboardConfig
 
     state = AppState(
@@ -893,7 +942,7 @@ def create_dashboard(
     )
     server = viser.ViserServer(host=host, port=port, label="TrenchNav", verbose=False)
     try:
-        dash = Dashboard(state, server)
+        dash = Dashboard(state, server, Preparation(JOBS if warmup_jobs is None else warmup_jobs))
     except BaseException:
         server.stop()
         raise
