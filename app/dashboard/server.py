@@ -933,6 +933,8 @@ def create_dashboard(
     `warmup_jobs` (default `planners.warmup.JOBS`) are the kernel preparations the dashboard runs."""
     from .state import DashboardConfig
 
+    # Started first: with a warm cache the kernels load while the server and the GUI are being built.
+    prep = Preparation(JOBS if warmup_jobs is None else warmup_jobs).start()
     state = AppState(
         gm,
         config=config or DashboardConfig(),
@@ -942,7 +944,7 @@ def create_dashboard(
     )
     server = viser.ViserServer(host=host, port=port, label="TrenchNav", verbose=False)
     try:
-        dash = Dashboard(state, server, Preparation(JOBS if warmup_jobs is None else warmup_jobs))
+        dash = Dashboard(state, server, prep)
     except BaseException:
         server.stop()
         raise
