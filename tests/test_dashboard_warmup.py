@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from app.dashboard.server import create_dashboard
+from app.dashboard.text import md_text
 from planners import warmup
 from planners.grid import GridMap
 
@@ -67,7 +68,7 @@ def test_map_shows_at_once_and_paths_follow_the_preparation(live):
     server, dash = live(jobs)
     names = server.scene._handle_from_node_name
     assert "/map/grid" in names, "the map's grid was not drawn while the kernels are being prepared"
-    assert "warmup-test" in dash.info_md.content and "12×12" in dash.info_md.content
+    assert md_text("warmup-test") in dash.info_md.content and "12×12" in dash.info_md.content  # escaped text
     wait_until(lambda: dash.prep.current == "gate", what="the gated job to start")
     time.sleep(0.3)  # give a (wrong) plan the chance to slip through
     status = dash.status_md.content
@@ -104,10 +105,11 @@ def test_an_extra_planner_waits_for_its_own_job_only(live):
     # the main comparison is on screen; JPS waits for its (held) kernels, and the status says so
     assert dash.drawn_version == dash.state.version and "jps" not in dash.outcome.results
     status = dash.status_md.content
-    assert "Still planning: Jump point search (JPS)…" in status, status
+    assert f"Still planning: {md_text('Jump point search (JPS)')}…" in status, status
     n = len(jobs)
     assert f"Preparing the other planners in the background (first start only): {n - 1} of {n}" in status
     gate.set()
     wait_until(lambda: "jps" in dash.outcome.results, what="the JPS column")
     assert dash.outcome.results["jps"].found
-    assert "/paths/jps/final" in server.scene._handle_from_node_name
+    # (the outcome is set just before the paths are redrawn from it)
+    wait_until(lambda: "/paths/jps/final" in server.scene._handle_from_node_name, what="the JPS path drawn")
