@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import socket
 import statistics
 import subprocess
@@ -89,7 +90,17 @@ def dashboard_once(cache: str | None, timeout: float = 300.0) -> dict[str, float
     drafts = tempfile.TemporaryDirectory(prefix="trenchnav-coldstart-drafts-")
     t_start = time.perf_counter()
     proc = subprocess.Popen(
-        _cli("serve", "--port", str(port), "--drafts", drafts.name, "--map", str(MAP1)),
+        _cli(
+            "serve",
+            "--port",
+            str(port),
+            "--drafts",
+            drafts.name,
+            "--workspace",
+            drafts.name,
+            "--map",
+            str(MAP1),
+        ),
         cwd=ROOT,
         env=_env(cache),
         stdout=subprocess.PIPE,
@@ -104,9 +115,15 @@ def dashboard_once(cache: str | None, timeout: float = 300.0) -> dict[str, float
         else:
             raise RuntimeError("trenchnav serve exited before printing its URL")
         t_up = time.perf_counter()
+        # Connect as the printed URL's page does: its token, and the dashboard's own Origin.
+        token = re.search(r"[?&]token=([\w-]+)", line)
+        query = f"/?token={token[1]}" if token else "/"
         seen: dict[str, float] = {}
         with connect(
-            f"ws://127.0.0.1:{port}", subprotocols=[f"viser-v{viser.__version__}"], max_size=None
+            f"ws://127.0.0.1:{port}{query}",
+            origin=f"http://127.0.0.1:{port}",  # type: ignore[arg-type]
+            subprotocols=[f"viser-v{viser.__version__}"],  # type: ignore[list-item]
+            max_size=None,
         ) as ws:
             t_conn = time.perf_counter()
             end = t_conn + timeout
