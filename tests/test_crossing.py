@@ -16,22 +16,13 @@ from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 
 from planners.crossing.classify import IMPASSABLE, STRATEGY_1, STRATEGY_2, classify
+from planners.crossing.contact import Scene, contacts, min_gap, part_gaps, rest_height, stability_margin
 from planners.crossing.geometry import load_geometry
-from planners.crossing.simulator import (
-    _energy,
-    contacts,
-    min_gap,
-    part_gaps,
-    plan_crossing,
-    rest_height,
-    simulate,
-    stability_margin,
-)
+from planners.crossing.simulator import _energy, plan_crossing, simulate
 from planners.crossing.strategies import (
     STRATEGY_1_TEXT,
     STRATEGY_2_TEXT,
     CrossingConfig,
-    Scene,
     Step,
     strategy_steps,
 )

@@ -10,8 +10,8 @@ import pytest
 import yaml
 import yourdfpy
 
+from planners.crossing.contact import body_points
 from planners.crossing.geometry import ROBOT_YAML, RobotGeometry, load_geometry
-from planners.crossing.simulator import body_points
 from planners.crossing.urdf import (
     animation_frames,
     base_pose_matrix,
@@ -106,8 +106,9 @@ def test_geometric_argument_for_h_max(g):
 def test_simulated_crossing_at_h_max_succeeds_but_not_beyond_the_lift_limit(g):
     """The argument above, checked with the simulator: strategy 2 crosses h_max with a wide margin, and the
     margin collapses once h exceeds l_f + r_t - r (the rear can no longer be levelled)."""
+    from planners.crossing.contact import Scene
     from planners.crossing.simulator import simulate
-    from planners.crossing.strategies import CrossingConfig, Scene, strategy_steps
+    from planners.crossing.strategies import CrossingConfig, strategy_steps
 
     cfg = CrossingConfig()
     out = {}

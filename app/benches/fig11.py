@@ -17,8 +17,9 @@ import time
 from typing import TYPE_CHECKING
 
 from planners.crossing.classify import IMPASSABLE, classify
+from planners.crossing.contact import Scene
 from planners.crossing.geometry import load_geometry
-from planners.crossing.strategies import CrossingConfig, Scene, strategy_steps
+from planners.crossing.strategies import CrossingConfig, strategy_steps
 from planners.params import ParamError
 
 if TYPE_CHECKING:  # the simulator (numba) is imported when the bench runs, not when the CLI starts

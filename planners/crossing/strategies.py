@@ -30,6 +30,7 @@ from dataclasses import dataclass
 from planners.params import param
 
 from .classify import check_height
+from .contact import Scene, part_gaps
 from .geometry import RobotGeometry
 
 
@@ -137,19 +138,6 @@ class Step:
     flipper_window: tuple[float, float] = (0.0, 1.0)  # fraction of the duration during which flippers move
     front_contact: bool = False  # "maintain contact": hold, and follow the terrain down to `front` at most
     rear_contact: bool = False
-
-
-@dataclass(frozen=True)
-class Scene:
-    """The side view: the base starts at x = 0 on flat ground; the step face is at `x_step`."""
-
-    height: float
-    x_step: float
-    length: float = math.inf  # length of the step top; finite -> the robot also descends the far side
-
-    @property
-    def x_far(self) -> float:
-        return self.x_step + self.length
 
 
 # The paper's descriptions, section 2.4 (verbatim).
@@ -365,8 +353,6 @@ def strategy_steps(
 def _rear_support_angle(g: RobotGeometry, scene: Scene, x_rear_axle: float, H: float) -> float:
     """Rear flipper angle at which, with the body level at axle height H, the rear flipper just touches the
     terrain (bisection on the simulator's exact gap; the gap shrinks as the tip is lowered)."""
-    from .simulator import part_gaps  # the simulator imports this module
-
     x = x_rear_axle + g.main_axle_distance / 2
 
     def gap(angle: float) -> float:
