@@ -16,14 +16,14 @@ import sys
 import time
 from typing import TYPE_CHECKING
 
+from planners.crossing import plan_crossing
 from planners.crossing.classify import IMPASSABLE, classify
-from planners.crossing.contact import Scene
 from planners.crossing.geometry import load_geometry
-from planners.crossing.strategies import CrossingConfig, strategy_steps
+from planners.crossing.strategies import CrossingConfig
 from planners.params import ParamError
 
-if TYPE_CHECKING:  # the simulator (numba) is imported when the bench runs, not when the CLI starts
-    from planners.crossing.simulator import SimResult
+if TYPE_CHECKING:
+    from planners.crossing.simulator import CrossingPlan, SimResult
 
 NAME = "fig11"
 HELP = "Rebuild Fig. 11 (10 cm with strategy 1, 20 cm with strategy 2) and sweep h from 0 to 350 mm."
@@ -36,15 +36,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--plot", metavar="FILE.png", help="draw the two Fig. 11 panels (matplotlib)")
 
 
-def _physics(h: float, strategy: str, cfg: CrossingConfig) -> tuple[SimResult, float]:
-    """Simulate a strategy on a step regardless of Table I (to see where the physics stops)."""
-    from planners.crossing.simulator import simulate
-
-    g = load_geometry()
-    scene = Scene(h, g.main_axle_distance / 2 + cfg.start_gap)
+def _physics(h: float, strategy: str, cfg: CrossingConfig) -> tuple[CrossingPlan, float]:
+    """`plan_crossing` with a strategy, regardless of Table I (to see where the physics stops). Below h_max
+    its verdict is the one `plan_crossing` gives with Table I, the same code judging the same simulation."""
     t0 = time.perf_counter()
-    sim = simulate(strategy_steps(strategy, scene, g, cfg), scene, g, cfg)
-    return sim, time.perf_counter() - t0
+    plan = plan_crossing(h, load_geometry(), strategy, cfg=cfg, enforce_h_max=False)
+    return plan, time.perf_counter() - t0
 
 
 def _cell(sim: SimResult) -> dict:
@@ -59,8 +56,6 @@ def _cell(sim: SimResult) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
-    from planners.crossing.simulator import plan_crossing
-
     if args.step_mm <= 0:
         raise ParamError("--step-mm", f"must be > 0, got {args.step_mm}")
     if not 0 <= args.max_mm <= 1000:
@@ -102,16 +97,18 @@ def run(args: argparse.Namespace) -> int:
     for mm in range(0, args.max_mm + 1, args.step_mm):
         h = mm / 1000
         cls = classify(h, g.h_max)
-        phys = {}
+        phys, verdict = {}, {}
         for s in ("strategy-1", "strategy-2"):
-            sim, dt = _physics(h, s, cfg)
+            plan, dt = _physics(h, s, cfg)
             times.append(dt)
-            phys[s] = _cell(sim)
+            assert plan.sim is not None
+            phys[s] = _cell(plan.sim)
+            verdict[s] = plan.passable
         if cls == IMPASSABLE:
             decided, passable = None, False
         else:
             decided = cls
-            passable = phys[cls]["ok"]
+            passable = verdict[cls]
         if not passable and limit_mm is None:
             limit_mm = mm
         sweep.append(

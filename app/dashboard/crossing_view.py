@@ -1,7 +1,7 @@
 """Crossing tab: Table I classification of a step height, and the flipper sequence of section 2.4 played in 3-D.
 
 The height slider (0-350 mm) gives the classification and strategy at once (`planners.crossing.classify`);
-the side-view simulator (`planners.crossing.simulator.simulate`) runs in a `LatestWorker` thread and gives
+`planners.crossing.plan_crossing` (the entry point `trenchnav cross` uses) runs in a `LatestWorker` thread and gives
 the timeline that is played: the robot (URDF when present, with its flipper joints driven) at the
 simulated base pose and pitch beside a box for the step, a side-view outline of the model's wheels, flippers
 and belts, the caption of the current phase (a)-(i), a scrubber, and plots of the pitch and of the rear
@@ -36,31 +36,26 @@ class CrossRequest:
 
 
 def run_crossing(req: CrossRequest) -> dict[str, Any]:
-    """Classify, build the sequence and simulate it; a one-line message instead of an exception."""
-    from planners.crossing.classify import classify
+    """Judge the step with `planners.crossing.plan_crossing` -- the same call as `trenchnav cross` -- and keep
+    what the tab plays (the plan, its scene and timeline); a one-line message instead of an exception."""
+    from planners.crossing import plan_crossing
     from planners.crossing.geometry import load_geometry
-    from planners.crossing.simulator import simulate
-    from planners.crossing.strategies import Scene, strategy_steps
 
     out: dict[str, Any] = {"height": req.height_m}
     try:
         g = load_geometry()
-        cls = classify(req.height_m, g.h_max)
-        out.update(classification=cls, h_max=g.h_max, geometry=g)
-        strategy = cls if req.strategy == "auto" else req.strategy
-        out["strategy"] = strategy
-        if strategy == "impassable" or req.height_m <= 0:
-            out["result"] = None
-            out["message"] = (
-                "impassable: higher than h_max, the planner must go around"
-                if strategy == "impassable"
-                else "no step: nothing to cross"
-            )
-            return out
-        scene = Scene(height=req.height_m, x_step=1.0)
-        res = simulate(strategy_steps(strategy, scene, g), scene, g)
-        out.update(result=res, scene=scene)
-        out["message"] = "crossed" if res.ok else f"crossing failed: {res.failure}"
+        plan = plan_crossing(req.height_m, g, req.strategy)
+        out.update(
+            plan=plan,
+            classification=plan.classification,
+            h_max=plan.h_max,
+            geometry=g,
+            strategy=plan.strategy or plan.classification,
+            passable=plan.passable,
+            result=plan.sim,
+            scene=plan.scene,
+        )
+        out["message"] = "crossed" if plan.passable else f"not passable: {plan.reason}"
     except ValueError as e:  # ParamError for bad heights
         out.update(result=None, message=str(e))
     except Exception as e:
@@ -327,7 +322,7 @@ class CrossingPanel:
         self, g: Any, x: float, z: float, pitch: float, front: float, rear: float, o: np.ndarray
     ) -> None:
         """The simulator's own side view (wheels, flipper tips, belts) as lines beside the robot."""
-        from planners.crossing.simulator import parts
+        from planners.crossing.contact import parts
 
         circles, belts = parts(g, x, z, pitch, front, rear)
         y = o[1] - 0.45

@@ -418,6 +418,7 @@ class CrossingPlan:
     steps: tuple[Step, ...]
     sim: SimResult | None
     length: float = math.inf
+    scene: Scene | None = None  # the side view that was simulated (None when nothing was simulated)
 
     @property
     def duration(self) -> float:
@@ -473,13 +474,19 @@ def plan_crossing(
     *,
     length: float = math.inf,
     cfg: CrossingConfig | None = None,
+    enforce_h_max: bool = True,
 ) -> CrossingPlan:
     """Classify a step (Table I with the geometry's h_max), then simulate the sequence as a check.
+
+    The one entry point of the crossing package: `trenchnav cross`, `trenchnav bench fig11`, the dashboard's
+    Crossing tab and the global planners' step costs all ask it, so they judge a height the same way.
 
     `strategy` is "auto" (Table I), "1"/"strategy-1" or "2"/"strategy-2". `length` is the length of the step
     top; a finite one adds the descent off the far side. The crossing is refused, with the reason, when
     h > h_max, when the top is too short to stand on, or when the simulated crossing is not quasi-static or
-    lets the stability margin go negative.
+    lets the stability margin go negative. `enforce_h_max=False` (with a named strategy) simulates even above
+    h_max -- the sweep of `bench fig11`, to see where the physics stops; the plan is then judged by the
+    simulation alone. The returned plan carries the simulated `scene` and the timeline (`sim.timeline`).
     """
     g = geometry or load_geometry()
     cfg = cfg or CrossingConfig()
@@ -491,7 +498,9 @@ def plan_crossing(
         raise ParamError("length", f"must be > 0 m (or inf for a long plateau), got {length!r}")
     cls = classify(h, g.h_max)
     chosen = cls if key == "auto" else key
-    if cls == IMPASSABLE:
+    if chosen == IMPASSABLE and not enforce_h_max:
+        raise ParamError("strategy", "name strategy 1 or 2 to simulate a step above h_max")
+    if cls == IMPASSABLE and enforce_h_max:
         return CrossingPlan(
             h,
             g.h_max,
@@ -540,7 +549,7 @@ def plan_crossing(
         reason = f"simulated {chosen} does not end on the {where.replace('_', ' ')}"
     else:
         reason = ""
-    return CrossingPlan(h, g.h_max, cls, chosen, reason == "", reason, steps, sim, length)
+    return CrossingPlan(h, g.h_max, cls, chosen, reason == "", reason, steps, sim, length, scene)
 
 
 def warm_up() -> None:
