@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
+import importlib.resources
+import json
 import math
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -21,7 +26,8 @@ from planners.crossing.urdf import (
 )
 from planners.params import ParamError
 
-URDF_PATH = Path(__file__).resolve().parents[1] / "assets" / "trenchnav_robot.urdf"
+ROOT = Path(__file__).resolve().parents[1]
+URDF_PATH = ROOT / "assets" / "trenchnav_robot.urdf"
 
 
 @pytest.fixture(scope="module")
@@ -32,6 +38,67 @@ def g() -> RobotGeometry:
 @pytest.fixture(scope="module")
 def urdf() -> yourdfpy.URDF:
     return yourdfpy.URDF.load(str(URDF_PATH))
+
+
+# ------------------------------------------------------------------------------------------- package data
+def test_the_robot_files_are_found_through_the_package():
+    # importlib.resources, not a path relative to the checkout: what an installed package would see
+    pkg = importlib.resources.files("assets")
+    yaml_file, urdf_file = pkg / "robot.yaml", pkg / "trenchnav_robot.urdf"
+    assert yaml_file.is_file() and urdf_file.is_file()
+    assert Path(str(ROBOT_YAML)).read_text() == yaml_file.read_text()
+    assert load_geometry() == RobotGeometry(
+        **{k: float(v) for k, v in yaml.safe_load(yaml_file.read_text()).items()}
+    )
+    assert urdf_file.read_text() == build_urdf(load_geometry())
+
+
+def test_a_built_package_carries_the_robot_files(tmp_path):
+    """setuptools' own build of the tracked sources (what a wheel holds), imported with nothing else on the
+    path: the geometry and the URDF are found inside the built package."""
+    src = tmp_path / "src"
+    ignore = shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc", "*.egg-info")
+    for d in ("planners", "app", "assets"):
+        shutil.copytree(ROOT / d, src / d, ignore=ignore)
+    shutil.copy(ROOT / "pyproject.toml", src / "pyproject.toml")
+    shutil.copy(ROOT / "README.md", src / "README.md")
+    lib = tmp_path / "lib"
+    build = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            "from setuptools import setup; setup()",
+            "-q",
+            "build_py",
+            "--build-lib",
+            str(lib),
+        ],
+        cwd=src,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert build.returncode == 0, build.stderr
+    assert (lib / "assets" / "robot.yaml").is_file(), "robot.yaml is not package data"
+    assert (lib / "assets" / "trenchnav_robot.urdf").is_file(), "the URDF is not package data"
+    probe = (
+        "import sys; sys.path.insert(0, sys.argv[1]); import json, importlib.resources as r;"
+        "from planners.crossing.geometry import ROBOT_YAML, load_geometry;"
+        "print(json.dumps([str(ROBOT_YAML), load_geometry().h_max,"
+        " str(r.files('assets') / 'trenchnav_robot.urdf')]))"
+    )
+    out = subprocess.run(
+        [sys.executable, "-I", "-c", probe, str(lib)],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert out.returncode == 0, out.stderr
+    yaml_path, h_max, urdf_path = json.loads(out.stdout)
+    assert Path(yaml_path).resolve() == (lib / "assets" / "robot.yaml").resolve()
+    assert Path(urdf_path).resolve() == (lib / "assets" / "trenchnav_robot.urdf").resolve()
+    assert h_max == load_geometry().h_max
 
 
 # ---------------------------------------------------------------------------------------------- robot.yaml

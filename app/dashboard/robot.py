@@ -11,9 +11,9 @@ from typing import Any
 import numpy as np
 import viser
 
-from app.paths import REPO_ROOT
+from assets import URDF_NAME, asset_path
 
-URDF_PATH = REPO_ROOT / "assets" / "trenchnav_robot.urdf"
+URDF_PATH = asset_path(URDF_NAME)  # package data (assets/__init__.py), found in an installed package too
 
 
 def yaw_pitch_wxyz(yaw: float, pitch: float = 0.0) -> np.ndarray:

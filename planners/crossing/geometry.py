@@ -15,11 +15,12 @@ import math
 from dataclasses import dataclass, fields
 from pathlib import Path
 
+from assets import ROBOT_YAML_NAME, asset_path
 from planners import safe_yaml
 from planners.params import ParamError
 
-#: The checked-in robot description (dimensions with their sources as comments).
-ROBOT_YAML = Path(__file__).resolve().parents[2] / "assets" / "robot.yaml"
+#: The checked-in robot description (dimensions with their sources as comments), package data of `assets`.
+ROBOT_YAML = asset_path(ROBOT_YAML_NAME)
 
 
 @dataclass(frozen=True)
