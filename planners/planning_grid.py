@@ -29,10 +29,10 @@ class PlanningGrid:
 
 def _crossing_costs(gm: GridMap) -> tuple[np.ndarray, np.ndarray] | None:
     try:
-        from .crossing.cost import CrossingCostConfig, step_cost_grid
+        from .crossing.cost import active_cost_config, step_cost_grid
     except ImportError:
         return None
-    return step_cost_grid(gm.heights, gm.steps(), gm.resolution, CrossingCostConfig())
+    return step_cost_grid(gm.heights, gm.steps(), gm.resolution, active_cost_config())
 
 
 def planning_grid(
@@ -78,9 +78,9 @@ def crossings_along(gm: GridMap, pg: PlanningGrid, cells: np.ndarray) -> list[Cr
     and the crossing strategy."""
     if not pg.passable_steps.any() or len(cells) == 0:
         return []
-    from .crossing.cost import CrossingCostConfig, strategy_for
+    from .crossing.cost import active_cost_config, strategy_for
 
-    cfg = CrossingCostConfig()
+    cfg = active_cost_config()
     out = []
     prev = 0
     for x, y in cells:

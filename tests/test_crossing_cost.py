@@ -3,7 +3,12 @@
 from __future__ import annotations
 
 import heapq
+import json
 import math
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -147,3 +152,69 @@ def test_the_costs_make_a_planner_cross_only_unavoidable_steps(detour_rows, cros
     assert ((6, y0) in path) == crosses
     if crosses:
         assert cost == pytest.approx(W - 1 + extra[y0, 6])
+
+
+# ------------------------------------------------------------------ the crossing_cost parameter group
+JUNCTION = Path(__file__).resolve().parents[1] / "maps" / "junction_step.yaml"
+
+
+def _cli_plan(*sets: str) -> tuple[int, dict]:
+    args = [sys.executable, "-m", "app.cli", "plan", str(JUNCTION), "--planner", "astar", "--json"]
+    for s in sets:
+        args += ["--set", s]
+    p = subprocess.run(args, capture_output=True, text=True, timeout=300, cwd=JUNCTION.parents[1])
+    return p.returncode, (json.loads(p.stdout) if p.stdout.strip() else {"stderr": p.stderr})
+
+
+def test_plan_cli_sets_the_crossing_cost_group():
+    # junction_step: every route crosses the 0.10 m hump and the 0.20 m sill (maps/junction_step.yaml), so
+    # the path's cost is its length plus both crossing durations times equivalent_speed / resolution.
+    extra_s = crossing_duration(0.10) + crossing_duration(0.20)
+    rc, base = _cli_plan()
+    assert rc == 0 and [c["height"] for c in base["crossings"]] == [0.1, 0.2]
+    m = base["metrics"]
+    assert m["cost"] == pytest.approx(m["length"] + extra_s * 1.0 / 0.1)
+    rc, slow = _cli_plan("crossing_cost.equivalent_speed=5", "heuristic=euclidean")
+    assert rc == 0, slow
+    m5 = slow["metrics"]
+    assert m5["cost"] == pytest.approx(m5["length"] + extra_s * 5.0 / 0.1)
+    assert m5["cost"] > m["cost"]
+    # h_max below both steps: they become obstacles and no route is left (exit status 3: no path)
+    rc, low = _cli_plan("crossing_cost.h_max=0.05")
+    assert rc == 3 and not low["found"] and low["crossings"] == []
+    # a bad value is a one-line error naming the group and the key; the planner's own keys still work
+    rc, bad = _cli_plan("crossing_cost.h_max=2")
+    assert rc == 2 and bad["stderr"].strip().endswith("crossing_cost.h_max: must be <= 1.0 m, got 2.0")
+    rc, bad = _cli_plan("crossing_cost.nope=1")
+    assert rc == 2 and "crossing_cost.nope: unknown parameter" in bad["stderr"]
+
+
+def test_the_dashboard_parameters_tab_sets_the_crossing_cost_group():
+    from planners import io
+    from planners.base import make_planner
+    from planners.crossing.cost import cost_config, use_cost_config
+    from tests.test_dashboard_server import create_dashboard, free_port, wait_drawn
+
+    gm = io.load_map(JUNCTION)
+    with use_cost_config(cost_config({"equivalent_speed": 5})):
+        expected = make_planner("improved").plan(gm.copy()).metrics["cost"]
+    server, d = create_dashboard(gm, port=free_port())
+    try:
+        wait_drawn(d)
+        assert ("crossing_cost", "equivalent_speed") in d._param_widgets  # a folder of the Parameters tab
+        assert ("crossing_cost", "h_max") in d._param_widgets
+        before = d.outcome.results["improved"].metrics["cost"]
+        assert before != pytest.approx(expected)
+        assert d.state.set_param("crossing_cost", "equivalent_speed", 5).ok
+        end = time.monotonic() + 60
+        while time.monotonic() < end:
+            res = d.outcome.results.get("improved")
+            if res is not None and res.metrics["cost"] == pytest.approx(expected):
+                break
+            time.sleep(0.05)
+        assert d.outcome.results["improved"].metrics["cost"] == pytest.approx(expected)
+        assert not d.state.set_param("crossing_cost", "h_max", 5).ok  # out of range: refused, nothing changes
+        assert d.state.overrides["crossing_cost"] == {"equivalent_speed": 5.0}
+    finally:
+        d.close()
+        server.stop()

@@ -42,7 +42,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         action="append",
         metavar="KEY=VALUE",
         default=[],
-        help="planner parameter (repeatable); see docs/global_planning.md",
+        help="planner parameter (repeatable), or crossing_cost.KEY=VALUE for the step crossing costs "
+        "(h_max, equivalent_speed); see docs/global_planning.md",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="FILE.png", help="draw the map, raw and final paths (needs matplotlib)")
@@ -57,15 +58,20 @@ def _fmt(v) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    from planners.crossing.cost import COST_GROUP, cost_config, use_cost_config
     from planners.io import load_map
 
     planner_info(args.planner)  # unknown planner -> one-line error
     overrides = parse_assignments(args.set)
+    prefix = f"{COST_GROUP}."
+    cost = cost_config({k[len(prefix) :]: v for k, v in overrides.items() if k.startswith(prefix)})
+    overrides = {k: v for k, v in overrides.items() if not k.startswith(prefix)}
     gm = load_map(args.map)
     start = parse_xy(args.start, "--start") if args.start else None
     goal = parse_xy(args.goal, "--goal") if args.goal else None
     planner = make_planner(args.planner, overrides)
-    result = planner.plan(gm, start, goal)
+    with use_cost_config(cost):
+        result = planner.plan(gm, start, goal)
     s = start or gm.start
     g = goal or gm.goal
     if args.json:

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from typing import Any, Generic, TypeVar
 
 from planners.base import PlanResult, make_planner
+from planners.crossing.cost import COST_GROUP, cost_config, use_cost_config
 from planners.grid import GridMap, MapError
 from planners.params import ParamError
 
@@ -149,9 +150,15 @@ def run_planners(req: PlanRequest) -> PlanOutcome:
     except MapError as e:
         errors["map"] = str(e)
         return PlanOutcome(results, errors, (time.perf_counter() - t0) * 1e3)
+    try:
+        cost = cost_config(req.overrides.get(COST_GROUP))
+    except ParamError as e:
+        errors["params"] = str(e)
+        return PlanOutcome(results, errors, (time.perf_counter() - t0) * 1e3)
     for name in req.planners:
         try:
-            results[name] = make_planner(name, req.overrides.get(name) or None).plan(req.gm)
+            with use_cost_config(cost):  # the Parameters tab's "crossing_cost" group
+                results[name] = make_planner(name, req.overrides.get(name) or None).plan(req.gm)
         except (MapError, ParamError) as e:
             errors[name] = str(e)
         except Exception as e:  # a planner bug: say so in one line, keep the traceback for the log

@@ -1071,6 +1071,14 @@ def param_groups() -> dict[str, type]:
         print(
             f"trenchnav serve: warning: local planning unavailable ({type(e).__name__}: {e})", file=sys.stderr
         )
+    try:
+        from planners.crossing.cost import COST_GROUP, CrossingCostConfig
+
+        groups[COST_GROUP] = CrossingCostConfig  # the step crossing costs of the global planners
+    except Exception as e:
+        print(
+            f"trenchnav serve: warning: crossing costs unavailable ({type(e).__name__}: {e})", file=sys.stderr
+        )
     return groups
 
 

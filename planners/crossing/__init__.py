@@ -18,7 +18,16 @@ from typing import Any
 _NAMES = {
     "classify": ("IMPASSABLE", "STRATEGY_1", "STRATEGY_2", "check_height", "classify"),
     "contact": ("Scene", "contacts", "min_gap", "part_gaps", "parts", "stability_margin"),
-    "cost": ("CrossingCostConfig", "crossing_duration", "step_cost_grid", "strategy_for"),
+    "cost": (
+        "COST_GROUP",
+        "CrossingCostConfig",
+        "active_cost_config",
+        "cost_config",
+        "crossing_duration",
+        "step_cost_grid",
+        "strategy_for",
+        "use_cost_config",
+    ),
     "geometry": ("RobotGeometry", "load_geometry"),
     "simulator": ("CrossingPlan", "SimResult", "Timeline", "plan_crossing", "simulate"),
     "strategies": ("CrossingConfig", "Step", "strategy_steps"),

@@ -10,17 +10,25 @@ crosses it when crossing is the only way or the cheaper one.
 Simulating a crossing takes a fraction of a second, and a map has few distinct step heights, so the
 duration is computed once per distinct height (rounded to `HEIGHT_QUANTUM` m) and memoised; the memo is a
 cache of a pure function of the height and the geometry file, not state.
+
+`CrossingCostConfig` is the parameter group ``crossing_cost``: `trenchnav plan --set crossing_cost.KEY=V`
+and the dashboard's Parameters tab set it; the planning grid reads it with `active_cost_config()` inside
+``with use_cost_config(cfg):`` (a context variable, so concurrent plans in other threads keep theirs).
 """
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import functools
 import math
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from planners.params import ParamError, param
+from planners.params import ParamError, param, with_overrides
 
 from .classify import IMPASSABLE, check_height, classify
 from .geometry import load_geometry
@@ -53,6 +61,35 @@ class CrossingCostConfig:
         "(section 3.2): crossing time is time not spent driving at full speed",
         help="turns a crossing's duration into an equivalent path length",
     )
+
+
+#: The name of `CrossingCostConfig` as a parameter group (CLI ``--set crossing_cost.KEY=V``, the dashboard).
+COST_GROUP = "crossing_cost"
+
+_ACTIVE: contextvars.ContextVar[CrossingCostConfig | None] = contextvars.ContextVar(COST_GROUP, default=None)
+
+
+def cost_config(overrides: Mapping[str, Any] | None = None) -> CrossingCostConfig:
+    """`CrossingCostConfig` with `overrides` applied; a bad key or value names ``crossing_cost.KEY``."""
+    try:
+        return with_overrides(CrossingCostConfig(), dict(overrides or {}))
+    except ParamError as e:
+        raise ParamError(f"{COST_GROUP}.{e.key}", str(e).removeprefix(f"{e.key}: ")) from None
+
+
+def active_cost_config() -> CrossingCostConfig:
+    """The crossing cost config the current plan uses (the defaults outside `use_cost_config`)."""
+    return _ACTIVE.get() or CrossingCostConfig()
+
+
+@contextlib.contextmanager
+def use_cost_config(cfg: CrossingCostConfig) -> Iterator[CrossingCostConfig]:
+    """Plan with `cfg` as the crossing cost config inside the block (this thread / context only)."""
+    token = _ACTIVE.set(cfg)
+    try:
+        yield cfg
+    finally:
+        _ACTIVE.reset(token)
 
 
 @functools.lru_cache(maxsize=256)
