@@ -19,7 +19,7 @@ distance, beta = asin((r - r_t)/l_f) the angle of a flipper's tapered lower belt
   h + r (+ a small clearance): phi_r = -asin((h + r + c - r_t)/l_f). At h = l_f + r_t - r (0.30 m, h_max)
   this is -90 deg: the rear flipper stands perpendicular to the ground, the paper's strategy 2 step (d).
 
-Descending off the far side of an obstacle of finite length is beyond the paper; its steps D1-D7 are ours.
+Descending off the far side of an obstacle of finite length is beyond the paper; its steps D1-D9 are ours.
 """
 
 from __future__ import annotations
@@ -303,7 +303,7 @@ def strategy_steps(
     strategy: str, scene: Scene, g: RobotGeometry, cfg: CrossingConfig | None = None
 ) -> tuple[Step, ...]:
     """The steps of ``strategy`` ("strategy-1" or "strategy-2") for `scene`, ending on top of the step, followed
-    by the descent D1-D7 when the step top has a finite length."""
+    by the descent D1-D9 when the step top has a finite length."""
     cfg = cfg or CrossingConfig()
     h = check_height(scene.height)
     L, r = g.main_axle_distance, g.wheel_radius
