@@ -19,7 +19,7 @@ distance, beta = asin((r - r_t)/l_f) the angle of a flipper's tapered lower belt
   h + r (+ a small clearance): phi_r = -asin((h + r + c - r_t)/l_f). At h = l_f + r_t - r (0.30 m, h_max)
   this is -90 deg: the rear flipper stands perpendicular to the ground, the paper's strategy 2 step (d).
 
-Descending off the far side of an obstacle of finite length is beyond the paper; its steps D1-D7 are ours.
+Descending off the far side of an obstacle of finite length is beyond the paper; its steps D1-D9 are ours.
 """
 
 from __future__ import annotations
@@ -30,6 +30,7 @@ from dataclasses import dataclass
 from planners.params import param
 
 from .classify import check_height
+from .contact import Scene, part_gaps
 from .geometry import RobotGeometry
 
 
@@ -137,19 +138,6 @@ class Step:
     flipper_window: tuple[float, float] = (0.0, 1.0)  # fraction of the duration during which flippers move
     front_contact: bool = False  # "maintain contact": hold, and follow the terrain down to `front` at most
     rear_contact: bool = False
-
-
-@dataclass(frozen=True)
-class Scene:
-    """The side view: the base starts at x = 0 on flat ground; the step face is at `x_step`."""
-
-    height: float
-    x_step: float
-    length: float = math.inf  # length of the step top; finite -> the robot also descends the far side
-
-    @property
-    def x_far(self) -> float:
-        return self.x_step + self.length
 
 
 # The paper's descriptions, section 2.4 (verbatim).
@@ -315,7 +303,7 @@ def strategy_steps(
     strategy: str, scene: Scene, g: RobotGeometry, cfg: CrossingConfig | None = None
 ) -> tuple[Step, ...]:
     """The steps of ``strategy`` ("strategy-1" or "strategy-2") for `scene`, ending on top of the step, followed
-    by the descent D1-D7 when the step top has a finite length."""
+    by the descent D1-D9 when the step top has a finite length."""
     cfg = cfg or CrossingConfig()
     h = check_height(scene.height)
     L, r = g.main_axle_distance, g.wheel_radius
@@ -365,8 +353,6 @@ def strategy_steps(
 def _rear_support_angle(g: RobotGeometry, scene: Scene, x_rear_axle: float, H: float) -> float:
     """Rear flipper angle at which, with the body level at axle height H, the rear flipper just touches the
     terrain (bisection on the simulator's exact gap; the gap shrinks as the tip is lowered)."""
-    from .simulator import part_gaps  # the simulator imports this module
-
     x = x_rear_axle + g.main_axle_distance / 2
 
     def gap(angle: float) -> float:
