@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from app.dashboard.server import create_dashboard
+from app.dashboard.text import md_name
 from planners import warmup
 from planners.grid import GridMap
 
@@ -32,6 +33,12 @@ def wait_until(cond, timeout=60.0, what="condition"):
             return
         time.sleep(0.01)
     raise AssertionError(f"timed out waiting for {what}")
+
+
+def jps_delivered(dash) -> bool:
+    # The outcome is set and drawn under the view lock: once the lock is ours, a delivered outcome is drawn.
+    with dash._view_lock:
+        return "jps" in dash.outcome.results
 
 
 def small_map() -> GridMap:
@@ -67,7 +74,7 @@ def test_map_shows_at_once_and_paths_follow_the_preparation(live):
     server, dash = live(jobs)
     names = server.scene._handle_from_node_name
     assert "/map/grid" in names, "the map's grid was not drawn while the kernels are being prepared"
-    assert "warmup-test" in dash.info_md.content and "12×12" in dash.info_md.content
+    assert md_name("warmup-test") in dash.info_md.content and "12×12" in dash.info_md.content
     wait_until(lambda: dash.prep.current == "gate", what="the gated job to start")
     time.sleep(0.3)  # give a (wrong) plan the chance to slip through
     status = dash.status_md.content
@@ -104,10 +111,10 @@ def test_an_extra_planner_waits_for_its_own_job_only(live):
     # the main comparison is on screen; JPS waits for its (held) kernels, and the status says so
     assert dash.drawn_version == dash.state.version and "jps" not in dash.outcome.results
     status = dash.status_md.content
-    assert "Still planning: Jump point search (JPS)…" in status, status
+    assert f"Still planning: {md_name('Jump point search (JPS)')}…" in status, status
     n = len(jobs)
     assert f"Preparing the other planners in the background (first start only): {n - 1} of {n}" in status
     gate.set()
-    wait_until(lambda: "jps" in dash.outcome.results, what="the JPS column")
+    wait_until(lambda: jps_delivered(dash), what="the JPS column")
     assert dash.outcome.results["jps"].found
     assert "/paths/jps/final" in server.scene._handle_from_node_name
