@@ -21,9 +21,12 @@ import numpy as np
 import viser
 import viser.uplot as uplot
 
-from .playback_view import FPS, Clock, sample_index
+from .clock import FPS, Clock, sample_index
+from .context import PanelContext
 from .robot import Robot
 from .text import md_text
+from .ui import guard
+from .worker import LatestWorker
 
 STRATEGIES = ("auto", "strategy-1", "strategy-2")
 OUTLINE = (20, 20, 20)
@@ -100,9 +103,9 @@ def phase_caption(phases: list[tuple[str, str, float, float]], t: float) -> tupl
 
 
 class CrossingPanel:
-    def __init__(self, dash: Any):
-        self.dash = dash
-        self.server: viser.ViserServer = dash.server
+    def __init__(self, ctx: PanelContext):
+        self.ctx = ctx
+        self.server: viser.ViserServer = ctx.server
         self.clock = Clock()
         self.data: dict[str, Any] | None = None
         self._lock = threading.RLock()
@@ -147,15 +150,11 @@ class CrossingPanel:
             aspect=2.0,
             scales={"x": {"time": False}},
         )
-        from .server import _guard
-
-        self.height.on_update(_guard(lambda ev: self.request()))
-        self.strategy.on_update(_guard(lambda ev: self.request()))
-        self.controls.on_click(_guard(self._on_control))
-        self.scrub.on_update(_guard(self._on_scrub))
-        from .planning import LatestWorker
-
-        prep = getattr(dash, "prep", None)
+        self.height.on_update(guard(lambda ev: self.request()))
+        self.strategy.on_update(guard(lambda ev: self.request()))
+        self.controls.on_click(guard(self._on_control))
+        self.scrub.on_update(guard(self._on_scrub))
+        prep = ctx.prep
 
         def compute(req: CrossRequest) -> dict[str, Any]:
             if prep is not None:  # the simulator's kernels come after the first view's (planners.warmup)

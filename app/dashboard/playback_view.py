@@ -24,56 +24,22 @@ import viser.uplot as uplot
 from planners.params import with_overrides
 
 from . import geometry as geo
-from .planning import LatestWorker, pct_text, reduction_pct, table_html
+from .clock import FPS, Clock, sample_index
+from .context import PanelContext
+from .planning import pct_text, reduction_pct, table_html
 from .robot import Robot
 from .text import clip_name, md_text
+from .ui import guard
+from .worker import LatestWorker
 
 LOCALS = ("dwa", "improved-dwa")
 RUN_TITLES = {"dwa": "Improved A* and traditional DWA", "improved-dwa": "Improved A* and improved DWA"}
 RUN_COLOURS = {"dwa": (30, 90, 230), "improved-dwa": (230, 110, 0)}
-FPS = 30.0
 SPEEDS = ("0.5x", "1x", "2x", "4x", "8x", "16x")
 HISTORY = 6
 
 
 # ------------------------------------------------------------------------------------------ pure parts
-@dataclass
-class Clock:
-    """Playback time: `advance(wall_dt)` moves it by ``wall_dt * speed`` while playing, and stops at the end."""
-
-    duration: float = 0.0
-    t: float = 0.0
-    playing: bool = False
-    speed: float = 1.0
-
-    def advance(self, wall_dt: float) -> None:
-        if self.playing:
-            self.t = min(self.duration, self.t + wall_dt * self.speed)
-            if self.t >= self.duration:
-                self.playing = False
-
-    def play(self) -> None:
-        if self.t >= self.duration:
-            self.t = 0.0
-        self.playing = self.duration > 0
-
-    def pause(self) -> None:
-        self.playing = False
-
-    def step(self, dt: float) -> None:
-        self.playing = False
-        self.t = min(self.duration, max(0.0, self.t + dt))
-
-    def seek(self, t: float) -> None:
-        self.t = min(self.duration, max(0.0, float(t))) if math.isfinite(t) else self.t
-
-
-def sample_index(times: np.ndarray, t: float) -> int:
-    """Index of the last sample at or before time t (0 before the first, the last after the end)."""
-    i = int(np.searchsorted(times, t, side="right")) - 1
-    return min(max(i, 0), len(times) - 1)
-
-
 def table4_rows(episodes: dict[str, Any], map_label: str) -> tuple[list[str], list[list[str]]]:
     """Table IV layout for one map: a row per fused run, then the percentage reduction in path length; with
     time to goal, outcome, clearances and replans beside it."""
@@ -181,9 +147,9 @@ def run_fused(req: SimRequest) -> dict[str, Any]:
 
 # ------------------------------------------------------------------------------------------ the panel
 class PlaybackPanel:
-    def __init__(self, dash: Any):
-        self.dash = dash
-        self.server: viser.ViserServer = dash.server
+    def __init__(self, ctx: PanelContext):
+        self.ctx = ctx
+        self.server: viser.ViserServer = ctx.server
         self.clock = Clock()
         self.episodes: dict[str, Any] = {}
         self.history: deque[RunRecord] = deque(maxlen=HISTORY)
@@ -253,14 +219,13 @@ class PlaybackPanel:
             uplot.Series(label=f"improved DWA {unit}", stroke="rgb(230,110,0)", width=2),
         )
 
-    def _guard(self, fn: Any) -> Any:
-        from .server import _guard
-
-        return _guard(fn)
+    @staticmethod
+    def _guard(fn: Any) -> Any:
+        return guard(fn)
 
     # --------------------------------------------------------------------------------- actions
     def run(self, client: Any = None) -> None:
-        st = self.dash.state
+        st = self.ctx.state
         with st.lock:
             version, gm = st.snapshot()
             overrides = {g: dict(v) for g, v in st.overrides.items()}
@@ -301,10 +266,10 @@ class PlaybackPanel:
             self.clock = Clock(duration=dur, speed=self.clock.speed)
             self.scrub.max = max(dur, 0.1)
             self.scrub.value = 0.0
-            gm = self.dash.state.gm
+            gm = self.ctx.state.gm
             if eps:
                 self._seq += 1
-                base = _param_changes(self.dash.state)
+                base = _param_changes(self.ctx.state)
                 self.history.appendleft(
                     RunRecord(
                         self._seq,
@@ -372,7 +337,7 @@ class PlaybackPanel:
     # --------------------------------------------------------------------------------- drawing
     def _draw_static(self) -> None:
         scene = self.server.scene
-        r = self.dash.state.gm.resolution
+        r = self.ctx.state.gm.resolution
         for h in self._obstacles.values():  # a new run may have other obstacles
             h.remove()
         self._obstacles = {}
@@ -401,7 +366,7 @@ class PlaybackPanel:
                 return
             t = self.clock.t
             scene = self.server.scene
-            r = self.dash.state.gm.resolution
+            r = self.ctx.state.gm.resolution
             longest = max(self.episodes.values(), key=lambda ep: len(ep.trajectory))
             for loc, ep in self.episodes.items():
                 tr = ep.trajectory
