@@ -32,6 +32,7 @@ import yaml
 # without an explicit confirmation. Looked up here at call time, so a test can point them elsewhere.
 from app.paths import MAPS_DIR, MOVINGAI_DIR
 from planners import safe_yaml
+from planners.base import make_planner, planner_info, planner_names
 from planners.grid import Cell, DynamicObstacle, GridMap, MapError, random_map
 from planners.io import remove_stale_temps, write_atomic
 from planners.params import ParamError, as_dict, param, with_overrides
@@ -139,6 +140,17 @@ class Outcome:
     message: str = ""
     needs_confirm: bool = False
     changed: bool = False
+
+
+# ------------------------------------------------------------------------------------------ parameters
+def check_config(group: str, cfg: Any) -> Any:
+    """`cfg` (a group's config, built by `with_overrides`) with its cross-field rules checked at once, as the
+    algorithm itself checks them: a planner's config by building the planner (e.g. the improved A*'s
+    open_threshold <= sparse_threshold); the DWA, robot and simulation dataclasses check theirs when built.
+    Raises `ParamError` naming the field."""
+    if group in planner_names() and isinstance(cfg, planner_info(group).config_cls):
+        make_planner(group, config=cfg)
+    return cfg
 
 
 # ------------------------------------------------------------------------------------------ map files
@@ -798,14 +810,15 @@ class AppState:
             return with_overrides(cls(), self.overrides.get(group, {}))
 
     def set_param(self, group: str, key: str, value: Any) -> Outcome:
-        """Set one parameter; an unknown key, a value out of range or NaN changes nothing."""
+        """Set one parameter; an unknown key, a value out of range or NaN, or a value that breaks a rule between
+        fields (`check_config`) changes nothing."""
         if group not in self.param_groups:
             return Outcome(False, f"{group}: unknown parameter group")
         with self._edit("params") as flag:
             cur = dict(self.overrides.get(group, {}))
             cur[key] = value
             try:
-                cfg = with_overrides(self.param_groups[group](), cur)
+                cfg = check_config(group, with_overrides(self.param_groups[group](), cur))
             except ParamError as e:
                 return Outcome(False, f"{group}.{e}")
             new = getattr(cfg, key)
@@ -853,7 +866,7 @@ class AppState:
             if not isinstance(vals, dict):
                 return Outcome(False, f"params: {g}: expected a mapping of key: value")
             try:
-                cfg = with_overrides(self.param_groups[g](), vals)
+                cfg = check_config(g, with_overrides(self.param_groups[g](), vals))
             except ParamError as e:
                 return Outcome(False, f"params: {g}.{e}")
             default = as_dict(self.param_groups[g]())
