@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import threading
 import time
+import traceback
 from collections import deque
 from dataclasses import dataclass, field
 from typing import Any
@@ -21,6 +22,8 @@ import numpy as np
 import viser
 import viser.uplot as uplot
 
+from planners.dwa import default_config, simulate
+from planners.dwa.config import RobotLimits, SimConfig
 from planners.params import with_overrides
 
 from . import geometry as geo
@@ -110,9 +113,6 @@ class SimRequest:
 
 def run_fused(req: SimRequest) -> dict[str, Any]:
     """Both fused simulations on one map and seed; a one-line message per run that fails."""
-    from planners.dwa import default_config, simulate
-    from planners.dwa.config import RobotLimits, SimConfig
-
     ov = req.overrides
     out: dict[str, Any] = {"episodes": {}, "errors": {}}
     try:
@@ -138,8 +138,6 @@ def run_fused(req: SimRequest) -> dict[str, Any]:
         except ValueError as e:  # MapError, ParamError
             out["errors"][loc] = f"{loc}: {e}"
         except Exception as e:
-            import traceback
-
             traceback.print_exc()
             out["errors"][loc] = f"{loc} failed: {type(e).__name__}: {e}"
     return out
@@ -164,14 +162,6 @@ class PlaybackPanel:
         self._obstacles: dict[int, Any] = {}
         self.late_frames = 0
         gui = self.server.gui
-        try:
-            import planners.dwa  # noqa: F401
-
-            self.available = True
-        except Exception as e:
-            self.available = False
-            gui.add_markdown(md_text(f"Local planning is unavailable: {type(e).__name__}: {e}"))
-            return
         gui.add_markdown(
             "Runs the two fused planners of the paper's Table IV on the current map (global: improved "
             "A*; local: traditional DWA, Eq. 4, and improved DWA, Eq. 7). Weights are in the Parameters "
@@ -441,8 +431,7 @@ class PlaybackPanel:
 
     def close(self) -> None:
         self._stop.set()
-        if self.available:
-            self.worker.stop()
+        self.worker.stop()
 
 
 def _param_changes(state: Any) -> str:

@@ -11,6 +11,7 @@ tabs share one `AppState`, so an edit in one tab reaches the others through the 
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import errno
 import hashlib
 import math
@@ -31,10 +32,11 @@ import yaml
 # The bundled maps: maps/*.yaml and the MovingAI benchmark maps (app/paths.py); they are never overwritten
 # without an explicit confirmation. Looked up here at call time, so a test can point them elsewhere.
 from app.paths import MAPS_DIR, MOVINGAI_DIR
-from planners import safe_yaml
+from planners import io, safe_yaml
 from planners.base import make_planner, planner_info, planner_names
 from planners.grid import Cell, DynamicObstacle, GridMap, MapError, random_map
 from planners.io import remove_stale_temps, write_atomic
+from planners.limits import LIMITS
 from planners.params import ParamError, as_dict, param, with_overrides
 from planners.text import short_repr
 
@@ -156,8 +158,6 @@ def check_config(group: str, cfg: Any) -> Any:
 # ------------------------------------------------------------------------------------------ map files
 def serialize_map(gm: GridMap) -> str:
     """Our YAML map format (planners.io)."""
-    from planners import io
-
     return io.dumps_yaml(gm)
 
 
@@ -165,11 +165,6 @@ def parse_map(filename: str, content: bytes, *, max_unpacked: int | None = None)
     """Parse an uploaded map in any format planners.io reads, a ``.zip`` included (one map file and, for a
     ROS map, its image; read in memory, `planners.io.archive`); raise `MapError` on bad input. The limits
     are `planners.limits.InputLimits` (`max_unpacked` overrides `max_unpacked_bytes`)."""
-    import dataclasses
-
-    from planners import io
-    from planners.limits import LIMITS
-
     limits = LIMITS if max_unpacked is None else dataclasses.replace(LIMITS, max_unpacked_bytes=max_unpacked)
     return io.parse_upload(filename, content, limits=limits)
 
@@ -634,8 +629,6 @@ class AppState:
         maps = bundled_maps()
         if name not in maps:
             return Outcome(False, f"map: no bundled map named {name!r}")
-        from planners import io
-
         try:
             gm = io.load_map(maps[name])
         except MapError as e:
@@ -744,8 +737,6 @@ class AppState:
         if p is None or not p.exists():
             return
         try:
-            from planners import io
-
             gm = io.load_map(p)
         except (MapError, OSError, ValueError):
             return
@@ -777,8 +768,6 @@ class AppState:
         p = self.draft_pending
         if p is None:
             return Outcome(False, "restore: no draft to restore")
-        from planners import io
-
         try:
             gm = io.load_map(p)
         except (MapError, OSError) as e:
@@ -879,8 +868,6 @@ class AppState:
 
     def import_params(self, text: str | bytes) -> Outcome:
         """Parameters from a YAML file (read by `planners.safe_yaml`: no anchors or aliases, bounded depth)."""
-        from planners import safe_yaml
-
         try:
             data = safe_yaml.load(text)
         except safe_yaml.YamlInputError as e:
