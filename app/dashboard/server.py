@@ -45,19 +45,22 @@ def _to(owner: str, name: str) -> property:
     """An attribute of the dashboard that is `self.<owner>.<name>` (`owner` may be dotted): the
     attributes tests and benchmarks have always read on the dashboard, now a panel's."""
 
+    def of(self: Any) -> Any:
+        obj = self
+        for part in owner.split("."):
+            obj = getattr(obj, part)
+        return obj
+
     def get(self: Any) -> Any:
-        obj = self
-        for part in owner.split("."):
-            obj = getattr(obj, part)
-        return getattr(obj, name)
+        return getattr(of(self), name)
 
-    def set_(self: Any, value: Any) -> None:
-        obj = self
-        for part in owner.split("."):
-            obj = getattr(obj, part)
-        setattr(obj, name, value)
+    def set_(self: Any, value: Any) -> None:  # e.g. a test wraps `dash.apply_click`: the panel's is wrapped
+        setattr(of(self), name, value)
 
-    return property(get, set_, doc=f"`{owner}.{name}`")
+    def del_(self: Any) -> None:  # ... and `del dash.apply_click` restores the panel's method
+        delattr(of(self), name)
+
+    return property(get, set_, del_, doc=f"`{owner}.{name}`")
 
 
 class Dashboard:
