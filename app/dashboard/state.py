@@ -11,6 +11,7 @@ tabs share one `AppState`, so an edit in one tab reaches the others through the 
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import errno
 import hashlib
 import math
@@ -31,9 +32,11 @@ import yaml
 # The bundled maps: maps/*.yaml and the MovingAI benchmark maps (app/paths.py); they are never overwritten
 # without an explicit confirmation. Looked up here at call time, so a test can point them elsewhere.
 from app.paths import MAPS_DIR, MOVINGAI_DIR
-from planners import safe_yaml
+from planners import io, safe_yaml
+from planners.base import make_planner, planner_info, planner_names
 from planners.grid import Cell, DynamicObstacle, GridMap, MapError, random_map
 from planners.io import remove_stale_temps, write_atomic
+from planners.limits import LIMITS
 from planners.params import ParamError, as_dict, param, with_overrides
 from planners.text import short_repr
 
@@ -141,11 +144,20 @@ class Outcome:
     changed: bool = False
 
 
+# ------------------------------------------------------------------------------------------ parameters
+def check_config(group: str, cfg: Any) -> Any:
+    """`cfg` (a group's config, built by `with_overrides`) with its cross-field rules checked at once, as the
+    algorithm itself checks them: a planner's config by building the planner (e.g. the improved A*'s
+    open_threshold <= sparse_threshold); the DWA, robot and simulation dataclasses check theirs when built.
+    Raises `ParamError` naming the field."""
+    if group in planner_names() and isinstance(cfg, planner_info(group).config_cls):
+        make_planner(group, config=cfg)
+    return cfg
+
+
 # ------------------------------------------------------------------------------------------ map files
 def serialize_map(gm: GridMap) -> str:
     """Our YAML map format (planners.io)."""
-    from planners import io
-
     return io.dumps_yaml(gm)
 
 
@@ -153,11 +165,6 @@ def parse_map(filename: str, content: bytes, *, max_unpacked: int | None = None)
     """Parse an uploaded map in any format planners.io reads, a ``.zip`` included (one map file and, for a
     ROS map, its image; read in memory, `planners.io.archive`); raise `MapError` on bad input. The limits
     are `planners.limits.InputLimits` (`max_unpacked` overrides `max_unpacked_bytes`)."""
-    import dataclasses
-
-    from planners import io
-    from planners.limits import LIMITS
-
     limits = LIMITS if max_unpacked is None else dataclasses.replace(LIMITS, max_unpacked_bytes=max_unpacked)
     return io.parse_upload(filename, content, limits=limits)
 
@@ -622,8 +629,6 @@ class AppState:
         maps = bundled_maps()
         if name not in maps:
             return Outcome(False, f"map: no bundled map named {name!r}")
-        from planners import io
-
         try:
             gm = io.load_map(maps[name])
         except MapError as e:
@@ -732,8 +737,6 @@ class AppState:
         if p is None or not p.exists():
             return
         try:
-            from planners import io
-
             gm = io.load_map(p)
         except (MapError, OSError, ValueError):
             return
@@ -765,8 +768,6 @@ class AppState:
         p = self.draft_pending
         if p is None:
             return Outcome(False, "restore: no draft to restore")
-        from planners import io
-
         try:
             gm = io.load_map(p)
         except (MapError, OSError) as e:
@@ -798,14 +799,15 @@ class AppState:
             return with_overrides(cls(), self.overrides.get(group, {}))
 
     def set_param(self, group: str, key: str, value: Any) -> Outcome:
-        """Set one parameter; an unknown key, a value out of range or NaN changes nothing."""
+        """Set one parameter; an unknown key, a value out of range or NaN, or a value that breaks a rule between
+        fields (`check_config`) changes nothing."""
         if group not in self.param_groups:
             return Outcome(False, f"{group}: unknown parameter group")
         with self._edit("params") as flag:
             cur = dict(self.overrides.get(group, {}))
             cur[key] = value
             try:
-                cfg = with_overrides(self.param_groups[group](), cur)
+                cfg = check_config(group, with_overrides(self.param_groups[group](), cur))
             except ParamError as e:
                 return Outcome(False, f"{group}.{e}")
             new = getattr(cfg, key)
@@ -853,7 +855,7 @@ class AppState:
             if not isinstance(vals, dict):
                 return Outcome(False, f"params: {g}: expected a mapping of key: value")
             try:
-                cfg = with_overrides(self.param_groups[g](), vals)
+                cfg = check_config(g, with_overrides(self.param_groups[g](), vals))
             except ParamError as e:
                 return Outcome(False, f"params: {g}.{e}")
             default = as_dict(self.param_groups[g]())
@@ -866,8 +868,6 @@ class AppState:
 
     def import_params(self, text: str | bytes) -> Outcome:
         """Parameters from a YAML file (read by `planners.safe_yaml`: no anchors or aliases, bounded depth)."""
-        from planners import safe_yaml
-
         try:
             data = safe_yaml.load(text)
         except safe_yaml.YamlInputError as e:
