@@ -8,12 +8,14 @@ import numpy as np
 import pytest
 
 from planners.dwa.config import DWAConfig, RobotLimits, SimConfig, split_overrides
-from planners.dwa.critics import CriticInput, heading, path_progress, shift_sum_normalise, sum_normalise
-from planners.dwa.naive import naive_step
+from planners.dwa.critics import CriticInput, shift_sum_normalise, sum_normalise
+from planners.dwa.critics.heading import heading
+from planners.dwa.critics.progress import path_progress
 from planners.dwa.planner import DWAPlanner, Obstacles, default_config, make_local_planner
 from planners.dwa.window import arc, axis_samples, dynamic_window, sample_window, step
 from planners.dwa.world import BoundaryDistanceField
 from planners.params import ParamError, with_overrides
+from tests.oracles_dwa import naive_step
 
 PAPER = RobotLimits()
 
@@ -104,7 +106,6 @@ def _ci(**kw) -> CriticInput:
         cur=(0.0, 0.0),
         start=(0.0, 0.0),
         target=(1.0, 0.0),
-        dist_cap=2.0,
     )
     base.update(kw)
     return CriticInput(**base)

@@ -2,7 +2,8 @@
 
 - One control step: the median time of `DWAPlanner.step` (numpy, vectorised over every (v, ω) sample and
   every horizon step) on states recorded from a map2 episode, and on the same states in the same run the
-  plain Python-loop step of `planners.dwa.naive`, with the ratio. Both at the paper's resolutions
+  plain Python-loop step of the test oracle tests/oracles_dwa.py, with the ratio (from a source checkout;
+  without tests/ the loop columns say n/a). Both at the paper's resolutions
   (0.03 m/s, 0.0175 rad/s); at the default dt = 0.1 s the window holds 3 x 9 samples, so the step is also
   measured with dt = 0.3 s (3 x 21 samples) to show how it scales with the window.
 - A whole map2 episode (improved A* + each DWA, seeds 0-4 of the obstacle phases): simulated seconds per
@@ -12,10 +13,12 @@
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import statistics
 import sys
 import time
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -70,14 +73,27 @@ def _states(gm: Any, n: int) -> list[tuple]:
     return out
 
 
+ORACLE = Path(__file__).resolve().parents[2] / "tests" / "oracles_dwa.py"
+
+
+def _naive_step() -> Any:
+    """The test oracle's plain Python-loop step (tests/oracles_dwa.py of the checkout), or None."""
+    if not ORACLE.is_file():
+        return None
+    spec = importlib.util.spec_from_file_location("_trenchnav_oracles_dwa", ORACLE)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.naive_step
+
+
 def _time_steps(states: list[tuple], dt: float, reps: int = 5) -> dict[str, Any]:
     from planners.dwa.config import RobotLimits
-    from planners.dwa.naive import naive_step
     from planners.dwa.planner import DWAPlanner, default_config
     from planners.params import with_overrides
 
     cfg = with_overrides(default_config("improved-dwa"), {"dt": dt, "predict_dynamic": True})
     planner = DWAPlanner("improved-dwa", RobotLimits(), cfg)
+    naive_step = _naive_step()
     fast, slow, agree, n_samples = [], [], 0, []
     for pose, vel, obs, target, start, field, res in states:
         best = []
@@ -87,19 +103,22 @@ def _time_steps(states: list[tuple], dt: float, reps: int = 5) -> dict[str, Any]
             best.append(time.perf_counter() - t0)
         fast.append(min(best))
         n_samples.append(len(sr.samples_v))
+        if naive_step is None:
+            continue
         t0 = time.perf_counter()
         v, w, _ = naive_step(planner, field, res, pose, vel, obs, target, start)
         slow.append(time.perf_counter() - t0)
         agree += (v, w) == (sr.v, sr.w)
-    f, s = statistics.median(fast), statistics.median(slow)
+    f = statistics.median(fast)
+    s = statistics.median(slow) if slow else None
     return {
         "dt": dt,
         "samples_median": int(statistics.median(n_samples)),
         "horizon_points": planner.n_steps + 1,
         "step_ms": f * 1e3,
-        "naive_ms": s * 1e3,
-        "ratio": s / f,
-        "same_command": agree / len(states),
+        "naive_ms": s * 1e3 if s is not None else None,
+        "ratio": s / f if s is not None else None,
+        "same_command": agree / len(states) if s is not None else None,
     }
 
 
@@ -141,10 +160,12 @@ def run(args: argparse.Namespace) -> int:
         f"{'dt s':>6}{'samples':>9}{'horizon':>9}{'numpy ms':>10}{'loop ms':>10}{'ratio':>8}{'same cmd':>10}"
     )
     for s in steps:
-        print(
-            f"{s['dt']:>6.1f}{s['samples_median']:>9}{s['horizon_points']:>9}{s['step_ms']:>10.3f}"
+        loop = (
             f"{s['naive_ms']:>10.2f}{s['ratio']:>7.0f}x{s['same_command'] * 100:>9.0f}%"
+            if s["naive_ms"] is not None
+            else f"{'n/a':>10}{'n/a':>8}{'n/a':>10}"
         )
+        print(f"{s['dt']:>6.1f}{s['samples_median']:>9}{s['horizon_points']:>9}{s['step_ms']:>10.3f}{loop}")
     print("(median over the states of the best of 5 runs for numpy, one run for the loop; target < 2 ms)")
     print(f"\nWhole {gm.name} episodes (improved A*, seeds 0-{args.episodes - 1}), medians")
     print(f"{'local':<14}{'simulated s':>12}{'wall s':>9}{'x real time':>13}{'ms / step':>11}")

@@ -7,7 +7,7 @@ planner in a simulated world with unknown and moving obstacles (section 3.2).
 - `planner`: one vectorised DWA step; the registry of local planners ("dwa", "improved-dwa").
 - `world`: boundary distance field, moving obstacles, sensing.
 - `simulate`: the episode loop (sub-goals, replanning, stuck recovery) -> `Episode`.
-- `naive`: a plain Python-loop DWA step, the reference for the benchmark and the tests.
+- `filters`: the safety mechanisms as filters over the samples (masks, and which filter rejected each).
 """
 
 from .config import DWAConfig, RobotLimits, SimConfig, split_overrides

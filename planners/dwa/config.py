@@ -190,9 +190,6 @@ class DWAConfig:
     def critic_names(self) -> tuple[str, ...]:
         return tuple(s.strip() for s in self.critics.split(",") if s.strip())
 
-    def weight(self, critic: str) -> float:
-        return {"heading": self.alpha, "dist": self.beta, "velocity": self.gamma, "DIST": self.delta}[critic]
-
 
 @dataclass(frozen=True)
 class SimConfig:

@@ -36,24 +36,35 @@ The step, top to bottom:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..params import ParamError
 from .config import DWAConfig, RobotLimits
-from .critics import CRITICS, CriticInput
+from .critics import Critic, CriticInput, build_critics
+from .filters import DynamicHorizon, Filter, ForwardOnly, Obstacles, Samples, TurnBack, build_filters
 from .window import arc, dynamic_window, sample_window
 
 
 @dataclass
-class Obstacles:
-    """What the robot can see now: a static clearance function (metres -> metres) and moving discs."""
+class StepDiagnostics:
+    """Every sample of one step, as numpy arrays (recorded with ``DWAPlanner(record=True)`` or
+    ``step(..., record=True)``). Column j of `raw` / `normalised` is critic ``critic_names[j]``; a sample's
+    `rejected_by` is the index into ``filter_names`` of the first filter that rejected it, -1 when it is
+    admissible (scored by the critics). `raw` is every sample's score, admissible or not; `normalised` is 0
+    and `total` -inf off the admissible set (nothing admissible: normalised all 0)."""
 
-    static: object  # callable (x_m [..], y_m [..]) -> clearance [..] in metres
-    positions: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # [o, 2] metres
-    velocities: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # [o, 2] m/s
-    radii: np.ndarray = field(default_factory=lambda: np.zeros(0))  # [o] metres
+    v: np.ndarray  # [n]
+    w: np.ndarray  # [n]
+    raw: np.ndarray  # [n, k]
+    normalised: np.ndarray  # [n, k]
+    weights: np.ndarray  # [k]
+    total: np.ndarray  # [n]
+    rejected_by: np.ndarray  # [n] int8
+    critic_names: tuple[str, ...]
+    filter_names: tuple[str, ...]
+    best: int
 
 
 @dataclass
@@ -79,7 +90,8 @@ class StepResult:
     thr_static: float  # bar for static obstacles: min(safe distance, static clearance now)
     thr_dyn: float  # bar for moving obstacles: min(safe distance, their clearance now)
     static_check: np.ndarray  # [n] min static clearance over the check horizon
-    dyn_check: np.ndarray  # [n] min moving-obstacle clearance over the check horizon (inf: none seen)
+    dyn_check: np.ndarray  # [n] min moving-obstacle clearance over the check horizon and, with
+    #                        dynamic_horizon, of the dynamic_horizon filter's measure (inf: none seen)
     back_check: np.ndarray  # [n] the same if every moving obstacle turned back now (inf: not checked)
     cautious: bool  # the turn-back hypothesis was met by some forward sample, so admissibility includes it
     evade_score: np.ndarray  # [n] clearance to the moving obstacles' constant-velocity prediction over the
@@ -87,14 +99,20 @@ class StepResult:
     admissible: np.ndarray  # [n] bool: safe forward samples, the set the critics score
     normalised: dict[str, np.ndarray]  # critic -> [n] normalised scores (0 where inadmissible)
     total: np.ndarray  # [n] weighted sum (-inf where inadmissible)
+    rejected_by: (
+        np.ndarray
+    )  # [n] index into the planner's filter_names of the first rejecting filter (-1: none)
+    diagnostics: StepDiagnostics | None = None  # with recording on
 
 
 class DWAPlanner:
-    """A DWA local planner: its kinematic limits, its config (critics and weights) and the step."""
+    """A DWA local planner: its kinematic limits, its config, its filters and critics, and the step.
 
-    def __init__(self, name: str, robot: RobotLimits, config: DWAConfig):
-        self.name, self.robot, self.config = name, robot, config
-        self.critics = [CRITICS[c] for c in config.critic_names()]
+    `critics` (`critics.build_critics`) and `filters` (`filters.build_filters`) are built once from the
+    config; `record` turns on the per-step `StepDiagnostics`."""
+
+    def __init__(self, name: str, robot: RobotLimits, config: DWAConfig, record: bool = False):
+        self.name, self.robot, self.config, self.record = name, robot, config, record
         c, r = config, robot
         self.n_pred = max(1, int(round(c.predict_time / c.dt)))
         horizon = c.predict_time
@@ -106,6 +124,14 @@ class DWAPlanner:
         # holding its stop point after its check horizon ends)
         self.n_dyn = max(self.n_steps, int(math.ceil(c.dynamic_horizon / c.dt - 1e-9)))
         self.times_dyn = np.arange(self.n_dyn + 1) * c.dt  # [D+1]
+        self.critics: tuple[Critic, ...] = build_critics(c, r, self.n_pred)
+        self.filters: tuple[Filter, ...] = build_filters(c)
+        self.critic_names = tuple(cr.name for cr in self.critics)
+        self.filter_names = tuple(f.name for f in self.filters)
+        self._forward_index = self.filter_names.index(ForwardOnly.name)
+        # where the turn-back preference sits (the forward filter when it is switched off)
+        names = self.filter_names
+        self._turn_back_index = names.index(TurnBack.name) if TurnBack.name in names else self._forward_index
 
     @staticmethod
     def _moving_series(
@@ -127,21 +153,13 @@ class DWAPlanner:
         """[samples, n+1] clearance to the nearest moving disc (see `_moving_series`)."""
         return self._moving_series(xs, ys, n_check, obs, tau, n).min(axis=0)
 
-    def _escape_clearance(
-        self,
-        xs: np.ndarray,
-        ys: np.ndarray,
-        ths: np.ndarray,
-        V: np.ndarray,
-        W: np.ndarray,
-        obs: Obstacles,
-        static_bar: float,
-    ) -> np.ndarray:
+    def escape_clearance(self, s: Samples) -> np.ndarray:
         """[n] the best clearance to the moving obstacles' constant-velocity prediction over dynamic_horizon of
         two escape manoeuvres: the sample for one period, then speeding up at `acc` to v_max keeping ω (along
-        its arc) or with ω = 0 (straight on). A manoeuvre that comes closer than `static_bar` to a seen static
-        obstacle is no escape (-inf). Reversing samples have no escape manoeuvre (-inf)."""
+        its arc) or with ω = 0 (straight on). A manoeuvre that comes closer than the static bar to a seen
+        static obstacle is no escape (-inf). Reversing samples have no escape manoeuvre (-inf)."""
         c, r = self.config, self.robot
+        xs, ys, ths, V, W, obs = s.xs, s.ys, s.ths, s.V, s.W, s.obs
         D = self.n_dyn
         j = np.arange(1, D)  # steps after the first period
         speed = np.minimum(np.maximum(V, 0.0)[:, None] + r.acc * c.dt * j[None, :], r.v_max)  # [n, D-1]
@@ -153,10 +171,27 @@ class DWAPlanner:
             th_mid = ths[:, 1, None] + w_go[:, None] * (j[None, :] - 0.5) * c.dt  # midpoint heading of step j
             px = np.concatenate([xs[:, :2], xs[:, 1, None] + np.cumsum(speed * c.dt * np.cos(th_mid), 1)], 1)
             py = np.concatenate([ys[:, :2], ys[:, 1, None] + np.cumsum(speed * c.dt * np.sin(th_mid), 1)], 1)
-            ok = obs.static(px, py).min(axis=1) >= static_bar - 1e-12
+            ok = obs.static(px, py).min(axis=1) >= s.thr_static - 1e-12
             d = np.hypot(px[None] - ox[:, None, :], py[None] - oy[:, None, :]) - obs.radii[:, None, None]
             best = np.maximum(best, np.where(ok & (V >= 0.0), d.min(axis=(0, 2)), -np.inf))
         return best
+
+    def turn_back_clearance(self, s: Samples) -> np.ndarray:
+        """[n] clearance to every moving obstacle turned back now (velocity reversed), the robot held at its
+        stop point after its check horizon, until it could have stopped and backed away at that obstacle's
+        speed (without reversing: until dynamic_horizon); inf with no obstacle in sight."""
+        c, r, obs = self.config, self.robot, s.obs
+        if s.series is None:
+            return np.full(s.V.shape, np.inf)
+        back = self._moving_series(s.xs, s.ys, s.n_check, obs, self.times_dyn, self.n_dyn, sign=-1.0)
+        speed = np.hypot(obs.velocities[:, 0], obs.velocities[:, 1])
+        if r.v_reverse > 0.0:
+            extra = np.ceil(np.minimum(speed, r.v_reverse) / (r.acc * c.dt) - 1e-9).astype(int)
+            until = np.minimum(s.n_check[None, :] + extra[:, None], self.n_dyn)  # [o, n]
+        else:
+            until = np.full((len(speed), len(s.V)), self.n_dyn)
+        kk = np.arange(self.n_dyn + 1)
+        return np.where(kk[None, None, :] <= until[:, :, None], back, np.inf).min(axis=(0, 2))
 
     def approach_cap(self, pose: tuple[float, float, float], obs: Obstacles) -> float:
         """The highest speed from which the robot could brake to a stop the safe distance short of every
@@ -183,6 +218,104 @@ class DWAPlanner:
             np.ceil(np.maximum(c.predict_time, t_stop) / c.dt - 1e-9).astype(int), self.n_pred, self.n_steps
         )
 
+    # ------------------------------------------------------------------------------ the step
+    def samples(
+        self,
+        pose: tuple[float, float, float],
+        vel: tuple[float, float],
+        obs: Obstacles,
+        speed_cap: float | None = None,
+    ) -> Samples:
+        """Steps 1-3 of the module docstring: the window's samples, their arcs and their clearances."""
+        c, r = self.config, self.robot
+        x0, y0, th0 = pose
+        # the reversing window only when a moving obstacle is in sight (or the robot is already backing up)
+        reverse = r.v_reverse > 0.0 and (len(obs.radii) > 0 or vel[0] < 0.0)
+        V, W = sample_window(vel[0], vel[1], r, c.dt, reverse)
+        xs, ys, ths = arc(x0, y0, th0, V[:, None], W[:, None], self.times[None, :])  # [n, M+1]
+        static = obs.static(xs, ys)
+        thr_static = min(c.safe_distance, float(static[0, 0]))  # k = 0 is the robot's position
+        n_check = self.check_steps(V)
+        k = np.arange(self.n_steps + 1)
+        in_check = k[None, :] <= n_check[:, None]
+        dyn = np.full(static.shape, np.inf)
+        dyn_short = np.full(V.shape, np.inf)
+        series = None
+        if len(obs.radii):
+            # the critics see the moving obstacles at their current positions (the paper) or, with
+            # predict_dynamic, at their constant-velocity predictions
+            tau = self.times if c.predict_dynamic else np.zeros_like(self.times)
+            dyn = self._moving_clearance(xs, ys, n_check, obs, tau, self.n_steps)
+            dyn_short = dyn.min(axis=1)
+            if c.predict_dynamic:
+                # admissibility keeps the paper's check too: an obstacle may also stop where it is
+                frozen = self._moving_clearance(xs, ys, n_check, obs, np.zeros_like(self.times), self.n_steps)
+                dyn_short = np.minimum(dyn_short, frozen.min(axis=1))
+            # the constant-velocity prediction, the robot held at its stop point after its check horizon
+            n_long = self.n_dyn if c.dynamic_horizon > 0.0 else self.n_steps
+            series = self._moving_series(xs, ys, n_check, obs, self.times_dyn[: n_long + 1], n_long)
+        return Samples(
+            pose=pose,
+            obs=obs,
+            V=V,
+            W=W,
+            forward=r.v_min <= V,
+            xs=xs,
+            ys=ys,
+            ths=ths,
+            n_check=n_check,
+            static=static,
+            static_check=np.where(in_check, static, np.inf).min(axis=1),
+            dyn=dyn,
+            dyn_short=dyn_short,
+            series=series,
+            thr_static=thr_static,
+            thr_dyn=min(c.safe_distance, float(dyn[0, 0])),  # dyn[:, 0]: the obstacles where they are now
+            speed_cap=speed_cap,
+        )
+
+    def apply_filters(self, s: Samples) -> np.ndarray:
+        """[n] int8: the index of the first filter that rejects each sample, -1 when every filter keeps it."""
+        rejected_by = np.full(s.V.shape, -1, dtype=np.int8)
+        alive = np.ones(s.V.shape, dtype=bool)
+        for i, f in enumerate(self.filters):
+            keep = f.keep(self, s, alive)
+            if keep is None:
+                continue
+            rejected_by[alive & ~keep] = i
+            alive &= keep
+        return rejected_by
+
+    def critic_input(
+        self, s: Samples, target: tuple[float, float], start: tuple[float, float]
+    ) -> CriticInput:
+        clear = np.minimum(s.static, s.dyn)
+        return CriticInput(
+            v=s.V,
+            w=s.W,
+            end_x=s.xs[:, self.n_pred],
+            end_y=s.ys[:, self.n_pred],
+            end_th=s.ths[:, self.n_pred],
+            clearance=clear[:, : self.n_pred + 1].min(axis=1),
+            cur=(s.pose[0], s.pose[1]),
+            start=start,
+            target=target,
+        )
+
+    def score(
+        self, ci: CriticInput, admissible: np.ndarray
+    ) -> tuple[list[np.ndarray], list[np.ndarray], np.ndarray]:
+        """Step 5: each critic's raw and normalised scores and the weighted total (-inf off `admissible`)."""
+        raws, norms = [], []
+        acc = np.zeros(ci.v.shape)
+        for cr in self.critics:
+            raw = cr.score(ci)
+            norm = cr.normalise(raw, admissible)
+            raws.append(raw)
+            norms.append(norm)
+            acc += cr.weight * norm
+        return raws, norms, np.where(admissible, acc, -np.inf)
+
     def step(
         self,
         pose: tuple[float, float, float],
@@ -191,161 +324,113 @@ class DWAPlanner:
         target: tuple[float, float],
         start: tuple[float, float],
         speed_cap: float | None = None,
+        record: bool | None = None,
     ) -> StepResult:
         """One control step from `pose` (x, y, θ in metres/radians) and current `vel` (v, ω), toward
-        `target`; `start` is the episode's start point (Eq. 6); `speed_cap` in m/s (see the docstring)."""
-        c, r = self.config, self.robot
-        x0, y0, th0 = pose
-        # the reversing window only when a moving obstacle is in sight (or the robot is already backing up)
-        reverse = r.v_reverse > 0.0 and (len(obs.radii) > 0 or vel[0] < 0.0)
-        V, W = sample_window(vel[0], vel[1], r, c.dt, reverse)
-        forward = r.v_min <= V
-        # 2. predicted trajectories, [n, M+1]
-        xs, ys, ths = arc(x0, y0, th0, V[:, None], W[:, None], self.times[None, :])
-        # 3. clearance of every predicted point
-        static = obs.static(xs, ys)
-        thr_static = min(c.safe_distance, float(static[0, 0]))  # k = 0 is the robot's position (step 4)
-        n_check = self.check_steps(V)
-        k = np.arange(self.n_steps + 1)
-        in_check = k[None, :] <= n_check[:, None]
-        dyn = np.full(static.shape, np.inf)
-        dyn_check = np.full(V.shape, np.inf)
-        back_check = np.full(V.shape, np.inf)  # the turn-back hypothesis (dynamic_reversal)
-        evade_score = np.full(V.shape, np.inf)
-        if len(obs.radii):
-            # the critics see the moving obstacles at their current positions (the paper) or, with
-            # predict_dynamic, at their constant-velocity predictions
-            tau = self.times if c.predict_dynamic else np.zeros_like(self.times)
-            dyn = self._moving_clearance(xs, ys, n_check, obs, tau, self.n_steps)
-            dyn_check = dyn.min(axis=1)
-            if c.predict_dynamic:
-                # admissibility keeps the paper's check too: an obstacle may also stop where it is
-                frozen = self._moving_clearance(xs, ys, n_check, obs, np.zeros_like(self.times), self.n_steps)
-                dyn_check = np.minimum(dyn_check, frozen.min(axis=1))
-            # the constant-velocity prediction, the robot held at its stop point after its check horizon
-            n_long = self.n_dyn if c.dynamic_horizon > 0.0 else self.n_steps
-            series = self._moving_series(xs, ys, n_check, obs, self.times_dyn[: n_long + 1], n_long)
-            # evasion's measure: that prediction over the braking horizon
-            evade_score = series[:, :, : self.n_steps + 1].min(axis=(0, 2))
-            if c.dynamic_horizon > 0.0:
-                # admissibility also against that prediction up to dynamic_horizon (a robot that takes 10 s
-                # to reach 1 m/s must not stop, or drive, into the corridor a moving obstacle will sweep) ...
-                long_check = series.min(axis=(0, 2))
-                if c.dynamic_escape:
-                    # ... unless going on, faster, gets it out of the way (an escape manoeuvre)
-                    escape = self._escape_clearance(xs, ys, ths, V, W, obs, thr_static)
-                    long_check = np.maximum(long_check, escape)
-                dyn_check = np.minimum(dyn_check, long_check)
-                if c.dynamic_reversal:
-                    # ... and, as a preference (step 4), against each obstacle turning back now, until the
-                    # robot could have stopped and backed away at that obstacle's speed (without reversing:
-                    # until dynamic_horizon)
-                    back = self._moving_series(xs, ys, n_check, obs, self.times_dyn, self.n_dyn, sign=-1.0)
-                    speed = np.hypot(obs.velocities[:, 0], obs.velocities[:, 1])
-                    if r.v_reverse > 0.0:
-                        extra = np.ceil(np.minimum(speed, r.v_reverse) / (r.acc * c.dt) - 1e-9).astype(int)
-                        until = np.minimum(n_check[None, :] + extra[:, None], self.n_dyn)  # [o, n]
-                    else:
-                        until = np.full((len(speed), len(V)), self.n_dyn)
-                    kk = np.arange(self.n_dyn + 1)
-                    back_check = np.where(kk[None, None, :] <= until[:, :, None], back, np.inf).min(
-                        axis=(0, 2)
-                    )
-        clear = np.minimum(static, dyn)
-        # 4. admissibility over each sample's check horizon, static and moving obstacles each with its own bar
-        static_check = np.where(in_check, static, np.inf).min(axis=1)
-        clearance_check = np.minimum(static_check, dyn_check)
-        clearance_pred = clear[:, : self.n_pred + 1].min(axis=1)
-        # the k = 0 point is the robot's position for every sample
-        thr_dyn = min(c.safe_distance, float(dyn[0, 0]))  # dyn[:, 0]: the obstacles where they are now
-        threshold = min(thr_static, thr_dyn)
-        safe = (static_check >= thr_static - 1e-12) & (dyn_check >= thr_dyn - 1e-12)
-        if speed_cap is not None:
-            cap = max(speed_cap, float(V[forward].min()) if forward.any() else 0.0) + 1e-12
-            safe &= np.less_equal(V, cap)
-        if c.approach_braking and len(obs.radii):
-            cap_near = self.approach_cap((x0, y0, th0), obs)
-            slowest = float(V[forward].min()) if forward.any() else 0.0
-            safe &= np.less_equal(V, max(cap_near, slowest) + 1e-12)
-        # the turn-back hypothesis is a preference: it applies when some forward sample can meet it
-        safe_back = safe & (back_check >= thr_dyn - 1e-12)
-        cautious = bool((safe_back & forward).any())
-        if cautious:
-            safe = safe_back
-        admissible = safe & forward  # the critics score forward samples only
-        # 5. critics, normalisation, weighted sum
-        normalised: dict[str, np.ndarray] = {}
-        total = np.full(V.shape, -np.inf)
-        if admissible.any():
-            ci = CriticInput(
-                v=V,
-                w=W,
-                end_x=xs[:, self.n_pred],
-                end_y=ys[:, self.n_pred],
-                end_th=ths[:, self.n_pred],
-                clearance=clearance_pred,
-                cur=(x0, y0),
-                start=start,
-                target=target,
-                dist_cap=c.dist_cap,
-                dist_bound=r.v_max * self.n_pred * c.dt,
+        `target`; `start` is the episode's start point (Eq. 6); `speed_cap` in m/s (see the docstring);
+        `record` (default: the planner's) keeps the step's `StepDiagnostics`."""
+        record = self.record if record is None else record
+        s = self.samples(pose, vel, obs, speed_cap)
+        rejected_by = self.apply_filters(s)
+        admissible = rejected_by == -1
+        safe = admissible | (rejected_by == self._forward_index)  # passed every filter but `forward`
+        ci = self.critic_input(s, target, start)
+        raws: list[np.ndarray] = []
+        norms: list[np.ndarray] = []
+        total = np.full(s.V.shape, -np.inf)
+        if admissible.any() or record:
+            raws, norms, total = self.score(ci, admissible)
+        dyn_check = s.dyn_short
+        if DynamicHorizon.name in s.measures:
+            dyn_check = np.minimum(dyn_check, s.measures[DynamicHorizon.name])
+        evade_score = self._evade_score(s)
+        best, mode, v_cmd, w_cmd = self.choose(s, vel, admissible, safe, total, dyn_check, evade_score)
+        n_crit = len(self.critics)
+        normalised = dict(zip(self.critic_names, norms)) if admissible.any() else {}
+        back_check = s.measures.get(TurnBack.name, np.full(s.V.shape, np.inf))
+        # the turn-back hypothesis counts when a forward sample that passed the filters before it meets it
+        before = self._turn_back_index
+        met = ((rejected_by == -1) | (rejected_by >= before)) & (back_check >= s.thr_dyn - 1e-12) & s.forward
+        diag = None
+        if record:
+            diag = StepDiagnostics(
+                v=s.V,
+                w=s.W,
+                raw=np.stack(raws, axis=1) if n_crit else np.zeros((len(s.V), 0)),
+                normalised=np.stack(norms, axis=1) if n_crit else np.zeros((len(s.V), 0)),
+                weights=np.array([cr.weight for cr in self.critics]),
+                total=total,
+                rejected_by=rejected_by,
+                critic_names=self.critic_names,
+                filter_names=self.filter_names,
+                best=best,
             )
-            acc = np.zeros(V.shape)
-            for cr in self.critics:
-                raw = cr.score(ci)
-                normalised[cr.name] = cr.normalise(raw, admissible, ci)
-                acc += getattr(c, cr.weight_key) * normalised[cr.name]
-            total = np.where(admissible, acc, -np.inf)
-            best = int(np.argmax(total))
-            mode = "dwa"
-            v_cmd, w_cmd = float(V[best]), float(W[best])
-        elif (safe & ~forward).any():
-            # backing up, and a reversing sample is safe: slow the reversal down (the highest v), farthest
-            # from the moving obstacles among those; forward samples come back once v reaches 0
-            cand = safe & ~forward
-            top = cand & (float(V[cand].max()) - 1e-12 <= V)
-            best = int(np.argmax(np.where(top, dyn_check, -np.inf)))
-            mode = "reverse"
-            v_cmd, w_cmd = float(V[best]), float(W[best])
-        else:
-            static_ok = static_check >= thr_static - 1e-12
-            if len(obs.radii) and static_ok.any():
-                # a moving obstacle leaves no admissible sample: evade it (the largest clearance from the
-                # moving obstacles' constant-velocity prediction over the braking horizon; reversing samples
-                # included) without breaking the static bar; stopping would wait for it
-                best = int(np.argmax(np.where(static_ok, evade_score, -np.inf)))
-                mode = "evade"
-                v_cmd, w_cmd = float(V[best]), float(W[best])
-            else:
-                best = -1
-                mode = "brake"
-                v_cmd, w_cmd = self.brake(vel)
         return StepResult(
             v=v_cmd,
             w=w_cmd,
             best=best,
             mode=mode,
-            samples_v=V,
-            samples_w=W,
-            xs=xs,
-            ys=ys,
-            ths=ths,
+            samples_v=s.V,
+            samples_w=s.W,
+            xs=s.xs,
+            ys=s.ys,
+            ths=s.ths,
             n_pred=self.n_pred,
-            check_len=n_check,
-            clearance_check=clearance_check,
-            clearance_pred=clearance_pred,
-            threshold=threshold,
-            thr_static=thr_static,
-            thr_dyn=thr_dyn,
-            static_check=static_check,
+            check_len=s.n_check,
+            clearance_check=np.minimum(s.static_check, dyn_check),
+            clearance_pred=ci.clearance,
+            threshold=min(s.thr_static, s.thr_dyn),
+            thr_static=s.thr_static,
+            thr_dyn=s.thr_dyn,
+            static_check=s.static_check,
             dyn_check=dyn_check,
             back_check=back_check,
-            cautious=cautious,
+            cautious=bool(met.any()),
             evade_score=evade_score,
             admissible=admissible,
             normalised=normalised,
             total=total,
+            rejected_by=rejected_by,
+            diagnostics=diag,
         )
+
+    def _evade_score(self, s: Samples) -> np.ndarray:
+        """[n] what "evade" maximises: the constant-velocity prediction over the braking horizon."""
+        if s.series is None:
+            return np.full(s.V.shape, np.inf)
+        return s.series[:, :, : self.n_steps + 1].min(axis=(0, 2))
+
+    def choose(
+        self,
+        s: Samples,
+        vel: tuple[float, float],
+        admissible: np.ndarray,
+        safe: np.ndarray,
+        total: np.ndarray,
+        dyn_check: np.ndarray,
+        evade_score: np.ndarray,
+    ) -> tuple[int, str, float, float]:
+        """Step 5's choice: (sample index or -1, mode, v, ω). Ties go to the lowest index."""
+        V, W = s.V, s.W
+        if admissible.any():
+            best = int(np.argmax(total))
+            return best, "dwa", float(V[best]), float(W[best])
+        if (safe & ~s.forward).any():
+            # backing up, and a reversing sample is safe: slow the reversal down (the highest v), farthest
+            # from the moving obstacles among those; forward samples come back once v reaches 0
+            cand = safe & ~s.forward
+            top = cand & (float(V[cand].max()) - 1e-12 <= V)
+            best = int(np.argmax(np.where(top, dyn_check, -np.inf)))
+            return best, "reverse", float(V[best]), float(W[best])
+        static_ok = s.static_check >= s.thr_static - 1e-12
+        if len(s.obs.radii) and static_ok.any():
+            # a moving obstacle leaves no admissible sample: evade it (the largest clearance from the
+            # moving obstacles' constant-velocity prediction over the braking horizon; reversing samples
+            # included) without breaking the static bar; stopping would wait for it
+            best = int(np.argmax(np.where(static_ok, evade_score, -np.inf)))
+            return best, "evade", float(V[best]), float(W[best])
+        v_cmd, w_cmd = self.brake(vel)
+        return -1, "brake", v_cmd, w_cmd
 
     def brake(self, vel: tuple[float, float]) -> tuple[float, float]:
         """The strongest braking the window allows, keeping the curvature ω/v where it can."""

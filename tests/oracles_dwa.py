@@ -1,18 +1,22 @@
-"""The same DWA step as `planner.DWAPlanner.step`, written the plain way: Python loops over the samples and
-the horizon steps, scalar maths only.
+"""Test oracle: the same DWA step as `planners.dwa.planner.DWAPlanner.step`, written the plain way: Python
+loops over the samples and the horizon steps, scalar maths only (it was planners/dwa/naive.py).
 
-It is the reference for ``trenchnav bench dwa`` (the vectorised step's speed-up is measured against it in
-the same run) and an independent cross-check in the tests (both must choose the same command). It reads the
-lattice of the same `BoundaryDistanceField` but interpolates it itself.
+An independent cross-check in the tests (both must choose the same command, and `naive_scores` recomputes a
+recorded step's raw and normalised critic scores), and the reference ``trenchnav bench dwa`` times the
+vectorised step against when it runs from a checkout. It reads the lattice of the same
+`BoundaryDistanceField` but interpolates it itself, and maps the critics to their weights itself.
 """
 
 from __future__ import annotations
 
 import math
 
-from .planner import DWAPlanner, Obstacles
-from .window import sample_window
-from .world import BoundaryDistanceField
+from planners.dwa.planner import DWAPlanner, Obstacles
+from planners.dwa.window import sample_window
+from planners.dwa.world import BoundaryDistanceField
+
+#: the paper's weight of each critic (Eqs. 4 and 7), written out here independently of planners.dwa.critics
+WEIGHT_KEYS = {"heading": "alpha", "dist": "beta", "velocity": "gamma", "DIST": "delta"}
 
 
 def _field_at(f: BoundaryDistanceField, x: float, y: float) -> float:
@@ -27,7 +31,13 @@ def _field_at(f: BoundaryDistanceField, x: float, y: float) -> float:
     return float(a * (1 - fv) + b * fv)
 
 
-def naive_step(
+def naive_step(*args, **kwargs) -> tuple[float, float, int]:
+    """(v, ω, index of the chosen sample or -1): see `naive_scores` for the arguments."""
+    d = naive_scores(*args, **kwargs)
+    return d["v"], d["w"], d["best"]
+
+
+def naive_scores(
     planner: DWAPlanner,
     field: BoundaryDistanceField,
     resolution: float,
@@ -37,8 +47,11 @@ def naive_step(
     target: tuple[float, float],
     start: tuple[float, float],
     speed_cap: float | None = None,
-) -> tuple[float, float, int]:
-    """(v, ω, index of the chosen sample or -1). `field` is in grid units; everything else in metres."""
+) -> dict:
+    """The step, plain: a dict with the command ``v``, ``w``, ``best`` (the chosen sample or -1) and, per
+    sample, ``V``, ``W``, ``admissible`` and, when some sample is admissible, ``raw`` and ``normalised``
+    (critic name -> list over all samples; normalised 0 off the admissible set) and ``total``. `field` is in
+    grid units; everything else in metres."""
     c, r = planner.config, planner.robot
     x0, y0, th0 = pose
     reverse = r.v_reverse > 0.0 and (len(obs.radii) > 0 or vel[0] < 0.0)
@@ -179,18 +192,20 @@ def naive_step(
         safe = safe_back
     adm = [safe[s] and fwd[s] for s in range(n)]
     back = [s for s in range(n) if safe[s] and not fwd[s]]
+    out = {"V": [float(x) for x in V], "W": [float(x) for x in W], "admissible": adm}
     if not any(adm) and back:
         v_top = max(float(V[s]) for s in back)
         best = max((s for s in back if float(V[s]) >= v_top - 1e-12), key=lambda s: (dyn_check[s], -s))
-        return float(V[best]), float(W[best]), best
+        return {**out, "v": float(V[best]), "w": float(W[best]), "best": best}
     if not any(adm):
         static_ok = [static_check[s] >= thr_s - 1e-12 for s in range(n)]
         if len(obs.radii) and any(static_ok):
             best = max((s for s in range(n) if static_ok[s]), key=lambda s: (evade[s], -s))
-            return float(V[best]), float(W[best]), best
+            return {**out, "v": float(V[best]), "w": float(W[best]), "best": best}
         v, w = planner.brake(vel)
-        return v, w, -1
+        return {**out, "v": v, "w": w, "best": -1}
     raw: dict[str, list[float]] = {}
+    unshifted: dict[str, list[float]] = {}  # DIST before its shift (what the planner records as raw)
     for name in c.critic_names():
         vals = []
         for s in range(n):
@@ -205,18 +220,32 @@ def naive_step(
                 vals.append(float(V[s]))
             else:  # DIST, Eq. 6, shifted by its bound v_max * predict_time
                 prog = math.hypot(ex - start[0], ey - start[1]) - math.hypot(x0 - start[0], y0 - start[1])
+                unshifted.setdefault(name, []).append(prog)
                 vals.append(max(prog + r.v_max * n_pred * c.dt, 0.0))
         raw[name] = vals
     best, best_score = -1, -math.inf
     n_adm = sum(adm)
     sums = {name: sum(raw[name][s] for s in range(n) if adm[s]) for name in raw}
+    normalised = {name: [0.0] * n for name in raw}
+    total = [-math.inf] * n
     for s in range(n):
         if not adm[s]:
             continue
         g = 0.0
         for name in raw:
             norm = raw[name][s] / sums[name] if sums[name] > 0 else 1.0 / n_adm
-            g += c.weight(name) * norm
+            normalised[name][s] = norm
+            g += getattr(c, WEIGHT_KEYS[name]) * norm
+        total[s] = g
         if g > best_score:
             best, best_score = s, g
-    return float(V[best]), float(W[best]), best
+    raw_out = {name: unshifted.get(name, raw[name]) for name in raw}
+    return {
+        **out,
+        "v": float(V[best]),
+        "w": float(W[best]),
+        "best": best,
+        "raw": raw_out,
+        "normalised": normalised,
+        "total": total,
+    }
