@@ -117,6 +117,35 @@ def test_dead_end_triggers_stuck_recovery():
     assert crossing[1] > 16.5
 
 
+def test_on_step_sees_each_dwa_step_and_its_command_is_driven():
+    gm = dead_end_map()  # with a recovery: some periods are no DWA step
+    records = []
+    ep = simulate(gm, local="improved-dwa", seed=0, on_step=records.append, diagnostics=True)
+    assert ep.recoveries >= 1 and 0 < len(records) < ep.steps
+    res = gm.resolution
+    rows = {round(float(r[0]), 6): i for i, r in enumerate(ep.trajectory)}
+    for rec in records:
+        i = rows[round(rec.t, 6)]
+        _t, x, y, th, v, w = ep.trajectory[i]
+        assert rec.pose == pytest.approx((x * res, y * res, th), abs=1e-12)
+        assert rec.vel == pytest.approx((v, w), abs=1e-12)
+        # the next row is the command of that step, driven for one period
+        assert tuple(ep.trajectory[i + 1, 4:6]) == (rec.result.v, rec.result.w)
+        d = rec.result.diagnostics
+        assert d is not None and d.best == rec.result.best
+    # the rotation of the recovery is no DWA step: v = 0, ω != 0 rows without a record
+    seen = {round(r.t, 6) for r in records}
+    traj = ep.trajectory
+    turned_at = [
+        round(float(traj[i - 1, 0]), 6) for i in range(1, len(traj)) if traj[i, 4] == 0 and traj[i, 5] != 0
+    ]
+    assert any(t not in seen for t in turned_at)
+    # without the flag nothing is recorded
+    plain = []
+    simulate(gm, local="improved-dwa", seed=0, on_step=plain.append, config={"timeout": 2.0})
+    assert plain and all(r.result.diagnostics is None for r in plain)
+
+
 def test_no_recoveries_left_ends_stuck():
     ep = simulate(dead_end_map(), local="dwa", seed=0, config={"max_recoveries": 0})
     assert ep.reason == "stuck" and not ep.success
@@ -181,17 +210,18 @@ def worlds(draw):
 @given(worlds())
 def test_no_chosen_trajectory_violates_safe_distance_against_what_was_seen(world):
     gm, seed, predict = world
+    steps = []
     ep = simulate(
         gm,
         local="improved-dwa",
         seed=seed,
-        record_steps=True,
+        on_step=steps.append,
         config={"timeout": 25.0, "predict_dynamic": predict},
     )
     safe = ep.config["dwa"]["safe_distance"]
-    steps = ep.config["_steps"]
     assert steps
-    for t, sr, seen_blocked, per, _target in steps:
+    for rec in steps:
+        t, sr, seen_blocked, per = rec.t, rec.result, rec.seen_blocked, rec.perceived
         if sr.mode == "brake":
             continue
         n = sr.check_len[sr.best] + 1

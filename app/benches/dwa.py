@@ -44,13 +44,14 @@ def _states(gm: Any, n: int) -> list[tuple]:
     from planners.dwa.planner import Obstacles
     from planners.dwa.world import BoundaryDistanceField
 
-    ep = simulate(gm, local="improved-dwa", seed=0, record_steps=True, config={"predict_dynamic": True})
-    log = ep.config["_steps"]
+    log: list[Any] = []
+    ep = simulate(gm, local="improved-dwa", seed=0, on_step=log.append, config={"predict_dynamic": True})
     res = gm.resolution
     rows = {round(float(r[0]), 6): r for r in ep.trajectory}
     out = []
     for i in np.linspace(0, len(log) - 1, min(n, len(log))).astype(int):
-        t, _sr, blocked, per, target = log[i]
+        rec = log[i]
+        t, blocked, per, target = rec.t, rec.seen_blocked, rec.perceived, rec.target
         row = rows[round(float(t), 6)]
         field = BoundaryDistanceField(blocked, 10)
         obs = Obstacles(

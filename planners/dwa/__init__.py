@@ -3,10 +3,10 @@ planner in a simulated world with unknown and moving obstacles (section 3.2).
 
 - `config`: RobotLimits, DWAConfig, SimConfig (every tunable, with its source).
 - `window`: the unicycle's exact kinematics and the dynamic window.
-- `critics`: heading, dist, velocity, DIST (Eqs. 4-7) and the normalisation of Eq. 5.
+- `critics`: heading, dist, velocity, DIST (Eqs. 4-7), each owning its weight, and Eq. 5's normalisation.
 - `planner`: one vectorised DWA step; the registry of local planners ("dwa", "improved-dwa").
 - `world`: boundary distance field, moving obstacles, sensing.
-- `simulate`: the episode loop (sub-goals, replanning, stuck recovery) -> `Episode`.
+- `simulate`: the episode loop, a state machine (sub-goals, replanning, stuck recovery) -> `Episode`.
 - `filters`: the safety mechanisms as filters over the samples (masks, and which filter rejected each).
 """
 

@@ -1,5 +1,11 @@
 """One DWA control step, vectorised over every (v, ω) sample and every horizon step at once.
 
+`DWAPlanner.step` is: window -> samples (`samples`, steps 1-3) -> filters (`apply_filters`, step 4: the
+safety mechanisms of `filters`, in order; each sample's rejecting filter is recorded) -> critics (`score`,
+step 5: `critics`, each with its own weight) -> choose (`choose`). With recording on, the step keeps a
+`StepDiagnostics` of numpy arrays (every sample's raw and normalised score per critic, the total and the
+rejecting filter).
+
 The step, top to bottom:
 
 1. Sample the dynamic window (`window.sample_window`): n samples (v_i, ω_i).
@@ -14,7 +20,7 @@ The step, top to bottom:
    For the moving obstacles the robot is taken to stay where its check horizon ends (it has braked to a
    stop there) until the longest horizon, so a trajectory that stops in an oncoming obstacle's way is not
    safe; with obstacles frozen at their current positions this changes nothing. With ``dynamic_horizon``
-   > 0 (default 8 s, beyond the paper: docs/dwa.md) the moving obstacles are also checked, for
+   > 0 (default 12 s, beyond the paper: docs/dwa.md) the moving obstacles are also checked, for
    admissibility only, at their constant-velocity predictions up to that time, the robot held at its stop
    point: a robot that takes 10 s to reach full speed and cannot reverse must not drive, or stop, into the
    corridor an obstacle is about to sweep.
@@ -25,7 +31,8 @@ The step, top to bottom:
    closer than the safe distance to a wall.
    Samples outside the window are never generated. A caller may pass a speed cap (the simulation's route
    braking: slow enough to stop at the goal and to take the next turns); faster samples are inadmissible,
-   except the window's slowest speed when even that is above the cap.
+   except the window's slowest speed when even that is above the cap. The order of the filters and what
+   kind each is (rejection, cap, preference): `filters`.
 5. Score the admissible samples with the critics, normalise each over the admissible set (`critics`), add
    with the weights; the best sample is the command. Ties go to the lowest sample index (deterministic).
    If nothing is admissible because of a moving obstacle, evade: take the sample that keeps the static bar

@@ -24,6 +24,11 @@ would reveal nothing, while turning toward the new path is what lets a robot wit
 it.) After ``max_recoveries`` recoveries the next stuck ends the episode with reason ``stuck``; so does a
 replan that finds no path. ``timeout`` ends it with reason ``timeout``.
 
+The loop is a state machine over `Mode`: DRIVING (step 4's DWA step), the recovery modes BRAKING,
+BACKING_UP and ROTATING, and DONE; `_BEHAVIOURS` maps each to one small method that returns the period's
+command (or None when the episode ends there). `simulate`'s ``on_step`` callback receives a `StepRecord`
+after every DWA step.
+
 Units: metres inside; the `Episode` reports positions in map coordinates (grid units) for drawing, and
 lengths in both.
 """
@@ -32,7 +37,9 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from enum import Enum
 from typing import Any
 
 import numpy as np
@@ -41,7 +48,7 @@ from ..base import make_planner
 from ..grid import GridMap
 from ..params import ParamError, as_dict
 from .config import DWAConfig, RobotLimits, SimConfig, split_overrides
-from .planner import DWAPlanner, Obstacles, default_config, make_local_planner
+from .planner import DWAPlanner, Obstacles, StepResult, default_config, make_local_planner
 from .window import dynamic_window, step, wrap
 from .world import BoundaryDistanceField, World, point_square_distance
 
@@ -326,11 +333,13 @@ def simulate(
     dwa: DWAConfig | None = None,
     sim: SimConfig | None = None,
     global_overrides: dict[str, Any] | None = None,
-    record_steps: bool = False,
+    on_step: Callable[[StepRecord], None] | None = None,
+    diagnostics: bool = False,
 ) -> Episode:
     """Run one episode on `gm` (see the module docstring). `config` holds ``key=value`` overrides of
     `RobotLimits`, `DWAConfig` and `SimConfig`; keys starting ``global.`` go to the global planner.
-    With `record_steps` each DWA `StepResult` is kept in ``episode.config['_steps']`` (tests only)."""
+    `on_step`, if given, is called with a `StepRecord` after every DWA step (tests, benchmarks);
+    `diagnostics` has each step record its `planner.StepDiagnostics` (``record.result.diagnostics``)."""
     if not isinstance(seed, int) or isinstance(seed, bool):
         raise ParamError("seed", f"must be an integer, got {seed!r}")
     if seed < 0:
@@ -345,9 +354,65 @@ def simulate(
             local_over[k] = v
     robot, dwa, sim = split_overrides(local_over, robot, dwa or default_config(local), sim)
     planner = make_local_planner(local, robot, dwa)
+    planner.record = diagnostics
     check_memory(gm, planner, sim)  # before anything of the map's size is allocated
     gplanner = make_planner(global_planner, glob_over)
-    return _Simulation(gm, gplanner, global_planner, planner, sim, seed, record_steps).run()
+    return _Simulation(gm, gplanner, global_planner, planner, sim, seed, on_step).run()
+
+
+class Mode(Enum):
+    """What the robot is doing in a control period (the episode loop's states)."""
+
+    DRIVING = "drive"  # a DWA step toward the sub-goal (it gives way to moving obstacles itself)
+    BRAKING = "brake"  # recovery: braking to a standstill, then backing up or replanning
+    BACKING_UP = "backup"  # recovery: backing up straight
+    ROTATING = "rotate"  # recovery: turning in place toward the new path
+    DONE = "done"  # the episode has ended (`_State.reason`)
+
+
+@dataclass
+class StepRecord:
+    """What `simulate`'s `on_step` callback gets after each DWA step (metres, radians, seconds)."""
+
+    t: float
+    pose: tuple[float, float, float]
+    vel: tuple[float, float]
+    result: StepResult
+    seen_blocked: np.ndarray  # [h, w] bool: the cells the robot had seen blocked then (a copy)
+    perceived: Any  # `world.Perceived`: the moving obstacles it saw
+    target: tuple[float, float]  # the sub-goal
+    start: tuple[float, float]  # the episode's start point (Eq. 6)
+
+
+@dataclass
+class _State:
+    """The episode loop's state."""
+
+    x: float
+    y: float
+    start: tuple[float, float]
+    goal: tuple[float, float]
+    th: float = 0.0
+    v: float = 0.0
+    w: float = 0.0
+    t: float = 0.0
+    n_steps: int = 0
+    max_steps: int = 0
+    mode: Mode = Mode.DRIVING
+    reason: str = ""
+    route: _Route | None = None
+    replans: int = 0
+    recoveries: int = 0
+    collisions: int = 0
+    best_rem: float = math.inf  # the shortest remaining route length so far, and when (stuck detection)
+    t_best: float = 0.0
+    backed_up: bool = False
+    backup_from: tuple[float, float] = (0.0, 0.0)
+    heading_goal: float = 0.0
+    min_static: float = math.inf
+    min_dyn: float = math.inf
+    rows: list[tuple[float, ...]] = field(default_factory=list)
+    obst_pos: list[np.ndarray] = field(default_factory=list)
 
 
 class _Simulation:
@@ -359,7 +424,7 @@ class _Simulation:
         planner: DWAPlanner,
         sim: SimConfig,
         seed: int,
-        record_steps: bool,
+        on_step: Callable[[StepRecord], None] | None = None,
     ):
         self.gm, self.gplanner, self.gname = gm, gplanner, gname
         self.planner, self.sim, self.seed = planner, sim, seed
@@ -369,8 +434,7 @@ class _Simulation:
         self.virtual_blocked = np.zeros(gm.cells.shape, dtype=bool)
         self.events: list[dict[str, Any]] = []
         self.global_paths: list[GlobalPath] = []
-        self.record_steps = record_steps
-        self.step_log: list[Any] = []
+        self.on_step = on_step
 
     # ------------------------------------------------------------------------------ global planning
     def _plan(self, x: float, y: float, t: float, reason: str) -> _Route | None:
@@ -484,170 +548,208 @@ class _Simulation:
 
     # ------------------------------------------------------------------------------ the episode
     def run(self) -> Episode:
+        """The episode as a state machine over `Mode`: each control period senses, replans when blocked,
+        checks the goal, the sub-goal and the stuck timer, asks the current mode's behaviour for a command,
+        then moves (`_move`). A behaviour that ends the episode sets ``st.reason`` and returns None."""
         wall0 = time.perf_counter()
-        gm, sim, dwa, robot, res = self.gm, self.sim, self.dwa, self.robot, self.res
-        dt = dwa.dt
+        st = self._start()
+        while st.mode is not Mode.DONE:
+            cmd = self._period(st)
+            if cmd is None:
+                st.mode = Mode.DONE
+                break
+            self._move(st, *cmd)
+        return self._episode(st, wall0)
+
+    def _start(self) -> _State:
+        gm, res = self.gm, self.res
         start = (gm.start[0] * res, gm.start[1] * res)
-        goal = (gm.goal[0] * res, gm.goal[1] * res)
         x, y = start
-        v = w = 0.0
-        t = 0.0
-        route = self._plan(x, y, t, "initial")
-        reason = ""
-        if route is None:
-            reason = "stuck"
+        st = _State(x=x, y=y, start=start, goal=(gm.goal[0] * res, gm.goal[1] * res))
+        st.route = self._plan(x, y, 0.0, "initial")
+        if st.route is None:
+            st.reason, st.mode = "stuck", Mode.DONE
             self.events.append({"t": 0.0, "kind": "no_path"})
-            th = 0.0
         else:
-            tx, ty = route.target()
-            th = math.atan2(ty - y, tx - x) if (tx, ty) != (x, y) else 0.0  # start facing the first sub-goal
-        replans = recoveries = collisions = 0
-        rows: list[tuple[float, ...]] = [(t, x / res, y / res, th, v, w)]
-        obst_pos: list[np.ndarray] = [self.world.moving_positions(t) / res]
-        min_static = float(self.world.static_clearance(np.array([x]), np.array([y]), truth=True)[0])
-        min_dyn = self.world.dynamic_clearance(x, y, t)
-        best_rem = route.remaining(x, y) if route else math.inf
-        t_best = 0.0
-        mode = "drive"  # drive | brake | backup | rotate
-        backed_up = False
-        backup_from = (x, y)
-        heading_goal = 0.0
-        n_steps = 0
-        max_steps = int(math.ceil(sim.timeout / dt))
+            tx, ty = st.route.target()
+            st.th = (
+                math.atan2(ty - y, tx - x) if (tx, ty) != (x, y) else 0.0
+            )  # start facing the first sub-goal
+        st.rows.append((0.0, x / res, y / res, st.th, 0.0, 0.0))
+        st.obst_pos.append(self.world.moving_positions(0.0) / res)
+        st.min_static = float(self.world.static_clearance(np.array([x]), np.array([y]), truth=True)[0])
+        st.min_dyn = self.world.dynamic_clearance(x, y, 0.0)
+        st.best_rem = st.route.remaining(x, y) if st.route else math.inf
+        st.max_steps = int(math.ceil(self.sim.timeout / self.dwa.dt))
+        return st
 
-        while not reason:
-            assert route is not None
-            # 1. sense
-            newly = self.world.sense_static(x, y)
-            if len(newly):
-                self.events.append({"t": round(t, 6), "kind": "seen", "cells": newly.astype(int).tolist()})
-                # 2. replan when the new obstacle blocks the rest of the path
-                if sim.replan_on_block and mode == "drive" and self._blocked_by(route, x, y, newly):
-                    new_route = self._replan(x, y, t, "blocked")
-                    replans += 1
-                    if new_route is None:
-                        reason = "stuck"
-                        break
-                    route = new_route
-                    best_rem, t_best = route.remaining(x, y), t
-            # 3. goal and sub-goal switching
-            if math.hypot(goal[0] - x, goal[1] - y) <= sim.goal_tolerance:
-                reason = "goal"
-                break
-            self._advance(route, x, y)
-            if n_steps >= max_steps:
-                reason = "timeout"
-                break
-            # stuck detection on the remaining route length
-            rem = route.remaining(x, y)
-            if rem < best_rem - sim.stuck_progress:
-                best_rem, t_best = rem, t
-            if mode == "drive" and t - t_best > sim.stuck_time:
-                recoveries += 1
-                self.events.append({"t": round(t, 6), "kind": "stuck", "recovery": recoveries})
-                if recoveries > sim.max_recoveries:
-                    reason = "stuck"
-                    break
-                mode = "brake"
-            # 4. command
-            if mode == "drive":
-                per = self.world.perceive(x, y, t)
-                obs = Obstacles(
-                    static=self.world.static_clearance,
-                    positions=per.positions,
-                    velocities=per.velocities,
-                    radii=per.radii,
-                )
-                sr = self.planner.step(
-                    (x, y, th),
-                    (v, w),
-                    obs,
-                    route.target(),
-                    start,
-                    speed_cap=route.speed_cap(x, y, th, robot, sim) if sim.route_braking else None,
-                )
-                if self.record_steps:
-                    self.step_log.append((t, sr, self.world.local_blocked.copy(), per, route.target()))
-                if sr.mode != "dwa" and (not self.events or self.events[-1]["kind"] != sr.mode):
-                    self.events.append({"t": round(t, 6), "kind": sr.mode})
-                if sr.mode in ("evade", "reverse"):
-                    t_best = t  # giving way to a moving obstacle is not being stuck
-                v_cmd, w_cmd = sr.v, sr.w
-            elif mode == "backup":  # back up straight, slowly, while the way behind is clear
-                if math.hypot(x - backup_from[0], y - backup_from[1]) >= sim.recovery_backup or not (
-                    self._clear_behind(x, y, th, t)
-                ):
-                    backed_up, mode = True, "brake"
-                    v_cmd, w_cmd = self.planner.brake((v, w))
-                else:
-                    v_lo, _, w_lo, w_hi = dynamic_window(v, w, robot, dt, reverse=True)
-                    v_cmd = max(v_lo, -min(0.2, robot.v_reverse))
-                    w_cmd = min(max(0.0, w_lo), w_hi)
-            elif mode == "brake":
-                v_cmd, w_cmd = self.planner.brake((v, w))
-                backup = not backed_up and robot.v_reverse > 0.0 and sim.recovery_backup > 0.0
-                if abs(v_cmd) <= 1e-9 and abs(w_cmd) <= 1e-9 and backup and recoveries % 2 == 0:
-                    # every second recovery first backs up, as Nav2's round-robin recoveries do: room to turn
-                    # away from what the robot is pressed against
-                    v_cmd, w_cmd, mode, backup_from = 0.0, 0.0, "backup", (x, y)
-                    self.events.append({"t": round(t, 6), "kind": "backup"})
-                elif abs(v_cmd) <= 1e-9 and abs(w_cmd) <= 1e-9:
-                    v_cmd, w_cmd = 0.0, 0.0
-                    backed_up = False
-                    pinch = self._mark_pinch(route, x, y)
-                    if pinch is not None:
-                        self.events.append({"t": round(t, 6), "kind": "blocked_pinch", "cell": list(pinch)})
-                    new_route = self._replan(x, y, t, "stuck")
-                    replans += 1
-                    if new_route is None:
-                        reason = "stuck"
-                        break
-                    route = new_route
-                    self._advance(route, x, y)
-                    tx, ty = route.target()
-                    heading_goal = self._free_heading(x, y, t, math.atan2(ty - y, tx - x))
-                    mode = "rotate"
-            elif self._standing_unsafe(x, y, t):
-                # a moving obstacle will come within the safe distance of a robot turning on the spot: leave
-                # the rotation to the DWA, which can evade
-                mode = "drive"
-                best_rem, t_best = route.remaining(x, y), t
-                self.events.append({"t": round(t, 6), "kind": "rotate_aborted"})
-                v_cmd, w_cmd = self.planner.brake((v, w))
-            else:  # rotate in place toward the new path
-                err = float(wrap(heading_goal - th))
-                _, _, w_lo, w_hi = dynamic_window(0.0, w, robot, dt)
-                if abs(err) <= sim.recovery_heading_tol:
-                    w_cmd = min(max(0.0, w_lo), w_hi)  # come to rest, then drive on
-                    if abs(w) <= 1e-9:
-                        mode = "drive"
-                        best_rem, t_best = route.remaining(x, y), t
-                else:
-                    # the fastest turn that can still stop at the target heading (ω² <= 2·α·|err|)
-                    w_want = math.copysign(min(robot.w_max, math.sqrt(2.0 * robot.ang_acc * abs(err))), err)
-                    w_cmd = min(max(w_want, w_lo), w_hi)
-                v_cmd = 0.0
-            # 5. move, advance time, check collisions
-            x, y, th = step(x, y, th, v_cmd, w_cmd, dt)
-            v, w = v_cmd, w_cmd
-            t = round(t + dt, 9)
-            n_steps += 1
-            rows.append((t, x / res, y / res, th, v, w))
-            obst_pos.append(self.world.moving_positions(t) / res)
-            cs = float(self.world.static_clearance(np.array([x]), np.array([y]), truth=True)[0])
-            cd = self.world.dynamic_clearance(x, y, t)
-            min_static, min_dyn = min(min_static, cs), min(min_dyn, cd)
-            if cs < robot.radius or cd < robot.radius:
-                collisions += 1
-                self.events.append(
-                    {
-                        "t": round(t, 6),
-                        "kind": "collision",
-                        "with": "static" if cs < robot.radius else "dynamic",
-                    }
-                )
-                reason = "collision"
+    def _period(self, st: _State) -> tuple[float, float] | None:
+        """Steps 1-4 of one control period: the command, or None when the episode ends here."""
+        sim, route = self.sim, st.route
+        assert route is not None
+        x, y, t = st.x, st.y, st.t
+        # 1. sense
+        newly = self.world.sense_static(x, y)
+        if len(newly):
+            self.events.append({"t": round(t, 6), "kind": "seen", "cells": newly.astype(int).tolist()})
+            # 2. replan when the new obstacle blocks the rest of the path
+            if sim.replan_on_block and st.mode is Mode.DRIVING and self._blocked_by(route, x, y, newly):
+                if not self._switch_route(st, "blocked"):
+                    return None
+                route = st.route
+        # 3. goal and sub-goal switching
+        if math.hypot(st.goal[0] - x, st.goal[1] - y) <= sim.goal_tolerance:
+            st.reason = "goal"
+            return None
+        self._advance(route, x, y)
+        if st.n_steps >= st.max_steps:
+            st.reason = "timeout"
+            return None
+        # stuck detection on the remaining route length
+        rem = route.remaining(x, y)
+        if rem < st.best_rem - sim.stuck_progress:
+            st.best_rem, st.t_best = rem, t
+        if st.mode is Mode.DRIVING and t - st.t_best > sim.stuck_time:
+            st.recoveries += 1
+            self.events.append({"t": round(t, 6), "kind": "stuck", "recovery": st.recoveries})
+            if st.recoveries > sim.max_recoveries:
+                st.reason = "stuck"
+                return None
+            st.mode = Mode.BRAKING
+        # 4. command
+        return _BEHAVIOURS[st.mode](self, st)
 
+    def _switch_route(self, st: _State, why: str) -> bool:
+        """Replan from the robot's pose (event, count); False (reason "stuck") when no path is found."""
+        new_route = self._replan(st.x, st.y, st.t, why)
+        st.replans += 1
+        if new_route is None:
+            st.reason = "stuck"
+            return False
+        st.route = new_route
+        if why == "blocked":
+            st.best_rem, st.t_best = new_route.remaining(st.x, st.y), st.t
+        return True
+
+    def _drive(self, st: _State) -> tuple[float, float]:
+        """DRIVING: one DWA step toward the current sub-goal (giving way to moving obstacles is its evade and
+        reverse modes, which reset the stuck timer)."""
+        x, y, th, t, route = st.x, st.y, st.th, st.t, st.route
+        per = self.world.perceive(x, y, t)
+        obs = Obstacles(
+            static=self.world.static_clearance,
+            positions=per.positions,
+            velocities=per.velocities,
+            radii=per.radii,
+        )
+        sr = self.planner.step(
+            (x, y, th),
+            (st.v, st.w),
+            obs,
+            route.target(),
+            st.start,
+            speed_cap=route.speed_cap(x, y, th, self.robot, self.sim) if self.sim.route_braking else None,
+        )
+        if self.on_step is not None:
+            self.on_step(
+                StepRecord(
+                    t=t,
+                    pose=(x, y, th),
+                    vel=(st.v, st.w),
+                    result=sr,
+                    seen_blocked=self.world.local_blocked.copy(),
+                    perceived=per,
+                    target=route.target(),
+                    start=st.start,
+                )
+            )
+        if sr.mode != "dwa" and (not self.events or self.events[-1]["kind"] != sr.mode):
+            self.events.append({"t": round(t, 6), "kind": sr.mode})
+        if sr.mode in ("evade", "reverse"):
+            st.t_best = t  # giving way to a moving obstacle is not being stuck
+        return sr.v, sr.w
+
+    def _back_up(self, st: _State) -> tuple[float, float]:
+        """BACKING_UP (recovery): back up straight, slowly, while the way behind is clear."""
+        robot, x, y, v, w = self.robot, st.x, st.y, st.v, st.w
+        if math.hypot(x - st.backup_from[0], y - st.backup_from[1]) >= self.sim.recovery_backup or not (
+            self._clear_behind(x, y, st.th, st.t)
+        ):
+            st.backed_up, st.mode = True, Mode.BRAKING
+            return self.planner.brake((v, w))
+        v_lo, _, w_lo, w_hi = dynamic_window(v, w, robot, self.dwa.dt, reverse=True)
+        return max(v_lo, -min(0.2, robot.v_reverse)), min(max(0.0, w_lo), w_hi)
+
+    def _brake(self, st: _State) -> tuple[float, float] | None:
+        """BRAKING (recovery): brake to a standstill; then, every second recovery, back up first; else block
+        the pinch, replan from here and turn toward the new path (ROTATING)."""
+        robot, sim, x, y, t = self.robot, self.sim, st.x, st.y, st.t
+        v_cmd, w_cmd = self.planner.brake((st.v, st.w))
+        if abs(v_cmd) > 1e-9 or abs(w_cmd) > 1e-9:
+            return v_cmd, w_cmd
+        backup = not st.backed_up and robot.v_reverse > 0.0 and sim.recovery_backup > 0.0
+        if backup and st.recoveries % 2 == 0:
+            # every second recovery first backs up, as Nav2's round-robin recoveries do: room to turn away
+            # from what the robot is pressed against
+            st.mode, st.backup_from = Mode.BACKING_UP, (x, y)
+            self.events.append({"t": round(t, 6), "kind": "backup"})
+            return 0.0, 0.0
+        st.backed_up = False
+        pinch = self._mark_pinch(st.route, x, y)
+        if pinch is not None:
+            self.events.append({"t": round(t, 6), "kind": "blocked_pinch", "cell": list(pinch)})
+        if not self._switch_route(st, "stuck"):
+            return None
+        self._advance(st.route, x, y)
+        tx, ty = st.route.target()
+        st.heading_goal = self._free_heading(x, y, t, math.atan2(ty - y, tx - x))
+        st.mode = Mode.ROTATING
+        return 0.0, 0.0
+
+    def _rotate(self, st: _State) -> tuple[float, float]:
+        """ROTATING (recovery): turn in place toward the new path, then drive on; back to DRIVING at once
+        when a moving obstacle would come too close to a robot turning on the spot (the DWA can evade)."""
+        robot, x, y, w, t = self.robot, st.x, st.y, st.w, st.t
+        if self._standing_unsafe(x, y, t):
+            st.mode = Mode.DRIVING
+            st.best_rem, st.t_best = st.route.remaining(x, y), t
+            self.events.append({"t": round(t, 6), "kind": "rotate_aborted"})
+            return self.planner.brake((st.v, w))
+        err = float(wrap(st.heading_goal - st.th))
+        _, _, w_lo, w_hi = dynamic_window(0.0, w, robot, self.dwa.dt)
+        if abs(err) <= self.sim.recovery_heading_tol:
+            w_cmd = min(max(0.0, w_lo), w_hi)  # come to rest, then drive on
+            if abs(w) <= 1e-9:
+                st.mode = Mode.DRIVING
+                st.best_rem, st.t_best = st.route.remaining(x, y), t
+        else:
+            # the fastest turn that can still stop at the target heading (ω² <= 2·α·|err|)
+            w_want = math.copysign(min(robot.w_max, math.sqrt(2.0 * robot.ang_acc * abs(err))), err)
+            w_cmd = min(max(w_want, w_lo), w_hi)
+        return 0.0, w_cmd
+
+    def _move(self, st: _State, v_cmd: float, w_cmd: float) -> None:
+        """Step 5: move along the exact arc for one period, advance time, check for a collision."""
+        robot, res = self.robot, self.res
+        st.x, st.y, st.th = step(st.x, st.y, st.th, v_cmd, w_cmd, self.dwa.dt)
+        st.v, st.w = v_cmd, w_cmd
+        st.t = t = round(st.t + self.dwa.dt, 9)
+        st.n_steps += 1
+        st.rows.append((t, st.x / res, st.y / res, st.th, st.v, st.w))
+        st.obst_pos.append(self.world.moving_positions(t) / res)
+        cs = float(self.world.static_clearance(np.array([st.x]), np.array([st.y]), truth=True)[0])
+        cd = self.world.dynamic_clearance(st.x, st.y, t)
+        st.min_static, st.min_dyn = min(st.min_static, cs), min(st.min_dyn, cd)
+        if cs < robot.radius or cd < robot.radius:
+            st.collisions += 1
+            self.events.append(
+                {"t": round(t, 6), "kind": "collision", "with": "static" if cs < robot.radius else "dynamic"}
+            )
+            st.reason, st.mode = "collision", Mode.DONE
+
+    def _episode(self, st: _State, wall0: float) -> Episode:
+        gm, robot, res, rows, obst_pos = self.gm, self.robot, self.res, st.rows, st.obst_pos
+        dwa, sim = self.dwa, self.sim
         traj = np.array(rows, dtype=np.float64)
         length_grid = path_length(traj[:, 1:3])
         obst = np.array(obst_pos)  # [T, o, 2]
@@ -661,32 +763,39 @@ class _Simulation:
             "sim": as_dict(sim),
             "global": as_dict(self.gplanner.config) if hasattr(self.gplanner, "config") else {},
         }
-        if self.record_steps:
-            cfg["_steps"] = self.step_log
         return Episode(
             map=gm.name,
             global_planner=self.gname,
             local=self.planner.name,
             seed=self.seed,
-            success=reason == "goal",
-            reason=reason,
-            collisions=collisions,
-            replans=replans,
-            recoveries=recoveries,
-            time_s=t,
+            success=st.reason == "goal",
+            reason=st.reason,
+            collisions=st.collisions,
+            replans=st.replans,
+            recoveries=st.recoveries,
+            time_s=st.t,
             length_grid=length_grid,
             length_m=length_grid * res,
-            min_clearance_static=min_static,
-            min_clearance_dynamic=min_dyn,
+            min_clearance_static=st.min_static,
+            min_clearance_dynamic=st.min_dyn,
             trajectory=traj,
             obstacles=obstacles,
             global_paths=self.global_paths,
             events=self.events,
             resolution=res,
             config=cfg,
-            steps=n_steps,
+            steps=st.n_steps,
             wall_s=time.perf_counter() - wall0,
         )
+
+
+#: The behaviour of each mode (DONE has none: the loop stops).
+_BEHAVIOURS: dict[Mode, Callable[[_Simulation, _State], tuple[float, float] | None]] = {
+    Mode.DRIVING: _Simulation._drive,
+    Mode.BRAKING: _Simulation._brake,
+    Mode.BACKING_UP: _Simulation._back_up,
+    Mode.ROTATING: _Simulation._rotate,
+}
 
 
 def warm_up() -> None:
