@@ -60,10 +60,19 @@ class Samples:
     dyn: np.ndarray  # [n, M+1] clearance to the moving obstacles as the critics see them
     dyn_short: np.ndarray  # [n] min moving clearance over the check horizon (the paper's check)
     series: np.ndarray | None  # [o, n, D+1] clearance to their constant-velocity prediction (None: none seen)
+    evade_score: (
+        np.ndarray
+    )  # [n] min of `series` over the braking horizon (what "evade" maximises; inf: none)
     thr_static: float  # bar for static obstacles: min(safe distance, static clearance now)
     thr_dyn: float  # bar for moving obstacles: min(safe distance, their clearance now)
     speed_cap: float | None
     measures: dict[str, np.ndarray] = field(default_factory=dict)  # what the filters tested, by filter name
+
+    def dyn_check(self) -> np.ndarray:
+        """[n] the moving-obstacle clearance admissibility tested: the paper's check and, when that filter
+        ran, the dynamic_horizon filter's measure (inf: no moving obstacle seen)."""
+        m = self.measures.get(DynamicHorizon.name)
+        return self.dyn_short if m is None else np.minimum(self.dyn_short, m)
 
 
 class Filter:

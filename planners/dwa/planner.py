@@ -50,7 +50,7 @@ import numpy as np
 from ..params import ParamError
 from .config import DWAConfig, RobotLimits
 from .critics import Critic, CriticInput, build_critics
-from .filters import DynamicHorizon, Filter, ForwardOnly, Obstacles, Samples, TurnBack, build_filters
+from .filters import Filter, ForwardOnly, Obstacles, Samples, TurnBack, build_filters
 from .window import arc, dynamic_window, sample_window
 
 
@@ -248,6 +248,7 @@ class DWAPlanner:
         dyn = np.full(static.shape, np.inf)
         dyn_short = np.full(V.shape, np.inf)
         series = None
+        evade_score = np.full(V.shape, np.inf)
         if len(obs.radii):
             # the critics see the moving obstacles at their current positions (the paper) or, with
             # predict_dynamic, at their constant-velocity predictions
@@ -261,6 +262,8 @@ class DWAPlanner:
             # the constant-velocity prediction, the robot held at its stop point after its check horizon
             n_long = self.n_dyn if c.dynamic_horizon > 0.0 else self.n_steps
             series = self._moving_series(xs, ys, n_check, obs, self.times_dyn[: n_long + 1], n_long)
+            # what "evade" maximises: that prediction over the braking horizon
+            evade_score = series[:, :, : self.n_steps + 1].min(axis=(0, 2))
         return Samples(
             pose=pose,
             obs=obs,
@@ -276,6 +279,7 @@ class DWAPlanner:
             dyn=dyn,
             dyn_short=dyn_short,
             series=series,
+            evade_score=evade_score,
             thr_static=thr_static,
             thr_dyn=min(c.safe_distance, float(dyn[0, 0])),  # dyn[:, 0]: the obstacles where they are now
             speed_cap=speed_cap,
@@ -339,32 +343,37 @@ class DWAPlanner:
         record = self.record if record is None else record
         s = self.samples(pose, vel, obs, speed_cap)
         rejected_by = self.apply_filters(s)
-        admissible = rejected_by == -1
-        safe = admissible | (rejected_by == self._forward_index)  # passed every filter but `forward`
         ci = self.critic_input(s, target, start)
-        raws: list[np.ndarray] = []
-        norms: list[np.ndarray] = []
-        total = np.full(s.V.shape, -np.inf)
-        if admissible.any() or record:
-            raws, norms, total = self.score(ci, admissible)
-        dyn_check = s.dyn_short
-        if DynamicHorizon.name in s.measures:
-            dyn_check = np.minimum(dyn_check, s.measures[DynamicHorizon.name])
-        evade_score = self._evade_score(s)
-        best, mode, v_cmd, w_cmd = self.choose(s, vel, admissible, safe, total, dyn_check, evade_score)
-        n_crit = len(self.critics)
-        normalised = dict(zip(self.critic_names, norms)) if admissible.any() else {}
+        scored = self.score(ci, rejected_by == -1) if (rejected_by == -1).any() or record else None
+        total = scored[2] if scored is not None else np.full(s.V.shape, -np.inf)
+        choice = self.choose(s, vel, rejected_by, total)
+        return self._result(s, ci, rejected_by, scored, total, choice, record)
+
+    def _result(
+        self,
+        s: Samples,
+        ci: CriticInput,
+        rejected_by: np.ndarray,
+        scored: tuple[list[np.ndarray], list[np.ndarray], np.ndarray] | None,
+        total: np.ndarray,
+        choice: tuple[int, str, float, float],
+        record: bool,
+    ) -> StepResult:
+        best, mode, v_cmd, w_cmd = choice
+        admissible = rejected_by == -1
+        raws, norms = (scored[0], scored[1]) if scored is not None else ([], [])
         back_check = s.measures.get(TurnBack.name, np.full(s.V.shape, np.inf))
         # the turn-back hypothesis counts when a forward sample that passed the filters before it meets it
-        before = self._turn_back_index
-        met = ((rejected_by == -1) | (rejected_by >= before)) & (back_check >= s.thr_dyn - 1e-12) & s.forward
+        before = (rejected_by == -1) | (rejected_by >= self._turn_back_index)
+        met = before & (back_check >= s.thr_dyn - 1e-12) & s.forward
         diag = None
         if record:
+            empty = np.zeros((len(s.V), 0))
             diag = StepDiagnostics(
                 v=s.V,
                 w=s.W,
-                raw=np.stack(raws, axis=1) if n_crit else np.zeros((len(s.V), 0)),
-                normalised=np.stack(norms, axis=1) if n_crit else np.zeros((len(s.V), 0)),
+                raw=np.stack(raws, axis=1) if raws else empty,
+                normalised=np.stack(norms, axis=1) if norms else empty,
                 weights=np.array([cr.weight for cr in self.critics]),
                 total=total,
                 rejected_by=rejected_by,
@@ -372,6 +381,7 @@ class DWAPlanner:
                 filter_names=self.filter_names,
                 best=best,
             )
+        dyn_check = s.dyn_check()
         return StepResult(
             v=v_cmd,
             w=w_cmd,
@@ -393,48 +403,35 @@ class DWAPlanner:
             dyn_check=dyn_check,
             back_check=back_check,
             cautious=bool(met.any()),
-            evade_score=evade_score,
+            evade_score=s.evade_score,
             admissible=admissible,
-            normalised=normalised,
+            normalised=dict(zip(self.critic_names, norms)) if admissible.any() else {},
             total=total,
             rejected_by=rejected_by,
             diagnostics=diag,
         )
 
-    def _evade_score(self, s: Samples) -> np.ndarray:
-        """[n] what "evade" maximises: the constant-velocity prediction over the braking horizon."""
-        if s.series is None:
-            return np.full(s.V.shape, np.inf)
-        return s.series[:, :, : self.n_steps + 1].min(axis=(0, 2))
-
     def choose(
-        self,
-        s: Samples,
-        vel: tuple[float, float],
-        admissible: np.ndarray,
-        safe: np.ndarray,
-        total: np.ndarray,
-        dyn_check: np.ndarray,
-        evade_score: np.ndarray,
+        self, s: Samples, vel: tuple[float, float], rejected_by: np.ndarray, total: np.ndarray
     ) -> tuple[int, str, float, float]:
         """Step 5's choice: (sample index or -1, mode, v, ω). Ties go to the lowest index."""
         V, W = s.V, s.W
-        if admissible.any():
+        if (rejected_by == -1).any():
             best = int(np.argmax(total))
             return best, "dwa", float(V[best]), float(W[best])
-        if (safe & ~s.forward).any():
+        cand = rejected_by == self._forward_index  # safe reversing samples: passed every filter but `forward`
+        if cand.any():
             # backing up, and a reversing sample is safe: slow the reversal down (the highest v), farthest
             # from the moving obstacles among those; forward samples come back once v reaches 0
-            cand = safe & ~s.forward
             top = cand & (float(V[cand].max()) - 1e-12 <= V)
-            best = int(np.argmax(np.where(top, dyn_check, -np.inf)))
+            best = int(np.argmax(np.where(top, s.dyn_check(), -np.inf)))
             return best, "reverse", float(V[best]), float(W[best])
         static_ok = s.static_check >= s.thr_static - 1e-12
         if len(s.obs.radii) and static_ok.any():
             # a moving obstacle leaves no admissible sample: evade it (the largest clearance from the
             # moving obstacles' constant-velocity prediction over the braking horizon; reversing samples
             # included) without breaking the static bar; stopping would wait for it
-            best = int(np.argmax(np.where(static_ok, evade_score, -np.inf)))
+            best = int(np.argmax(np.where(static_ok, s.evade_score, -np.inf)))
             return best, "evade", float(V[best]), float(W[best])
         v_cmd, w_cmd = self.brake(vel)
         return -1, "brake", v_cmd, w_cmd
