@@ -35,9 +35,11 @@ The step, top to bottom:
    kind each is (rejection, cap, preference): `filters`.
 5. Score the admissible samples with the critics, normalise each over the admissible set (`critics`), add
    with the weights; the best sample is the command. Ties go to the lowest sample index (deterministic).
-   If nothing is admissible because of a moving obstacle, evade: take the sample that keeps the static bar
-   and stays farthest from the moving obstacles over its check horizon (a robot that stops waits to be
-   hit). If nothing keeps the static bar, brake as hard as the window allows, keeping the curvature.
+   If no forward sample is admissible but a reversing one passes every other filter (the robot is backing
+   up), slow the reversal down ("reverse"). Else, if a moving obstacle is in sight, evade: take the sample
+   that keeps the static bar and stays farthest from the moving obstacles' constant-velocity prediction
+   over the braking horizon (a robot that stops waits to be hit). If nothing keeps the static bar, brake as
+   hard as the window allows, keeping the curvature.
 """
 
 from __future__ import annotations

@@ -304,9 +304,6 @@ class World:
         self.local_field = BoundaryDistanceField(self.local_blocked, self.subdivisions)
         return newly
 
-    def seen_unknown_cells(self) -> np.ndarray:
-        return self.unknown_cells[self.unknown_seen]
-
     # ----------------------------------------------------------------------------------- moving
     def moving_positions(self, t: float) -> np.ndarray:
         if not self.moving:
