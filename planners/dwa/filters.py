@@ -2,7 +2,7 @@
 obstacles").
 
 A filter looks at every sample of a step (`Samples`, vectorised) and returns a boolean mask of the samples
-it keeps, or None when it does not apply this step. `DWAPlanner.step` runs them in the order of `FILTERS`;
+it keeps, or None when it does not apply this step. `DWAPlanner.step` runs them in the order `build_filters` gives;
 a sample is rejected by the first filter that does not keep it (its index is recorded, -1 for a sample that
 passes all). The kinds are honest about what each mechanism is:
 
