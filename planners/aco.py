@@ -55,10 +55,11 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .base import PlanResult, register
+from .base import register
 from .grid import GridMap
 from .params import param
 from .planning_grid import planning_grid
+from .result import PlanResult
 from .stochastic_common import DIRS, move_table, stochastic_result
 from .warmup import ensure_for
 

@@ -15,10 +15,11 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
-from .base import PlanResult, register
+from .base import register
 from .grid import GridMap
 from .params import param
 from .planning_grid import PlanningGrid, crossings_along, planning_grid
+from .result import PlanResult, PlanStatus
 from .search_kernel import run_search
 from .warmup import ensure_for
 
@@ -88,8 +89,9 @@ def finish(
     generated: int,
     closed,
     elapsed_ms: float,
+    status: PlanStatus | None = None,
 ) -> PlanResult:
-    """Assemble a PlanResult with the metrics of `planners.metrics`."""
+    """Assemble a PlanResult with the metrics of `planners.metrics`; `status` defaults to FOUND / NO_PATH."""
     from .metrics import path_metrics
 
     metrics = {
@@ -120,6 +122,7 @@ def finish(
         expanded_mask=closed,
         crossings=crossings_along(gm, pg, cells) if found else [],
         cost=cost,
+        status=status,
     )
 
 

@@ -10,55 +10,12 @@ lets the CLI, the benchmarks and the dashboard list and build planners without s
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, ClassVar, Protocol
-
-import numpy as np
 
 from .grid import GridMap
 from .params import ParamError, with_overrides
-
-
-@dataclass
-class Crossing:
-    """A step the path crosses: the cell, its height in metres and the crossing strategy (issue 4)."""
-
-    cell: tuple[int, int]
-    height: float
-    strategy: str
-
-
-@dataclass
-class PlanResult:
-    """What every planner returns.
-
-    - `found`: a path exists (a valid search that finds none is not an error).
-    - `path`: the final waypoints, float (x, y) in map coordinates, shape (k, 2).
-    - `raw_path`: the cell sequence before any smoothing, int (x, y), shape (m, 2).
-    - `metrics`: see `planners.metrics` for the one definition of each number.
-    - `expanded_mask`: optional bool [H, W], the cells taken off the open list (the search heatmap).
-    """
-
-    planner: str
-    found: bool
-    path: np.ndarray
-    raw_path: np.ndarray
-    metrics: dict[str, Any]
-    expanded_mask: np.ndarray | None = None
-    crossings: list[Crossing] = field(default_factory=list)
-    cost: float = float("nan")
-
-    def to_json(self) -> dict[str, Any]:
-        return {
-            "planner": self.planner,
-            "found": self.found,
-            "path": [[float(x), float(y)] for x, y in self.path],
-            "raw_path": [[int(x), int(y)] for x, y in self.raw_path],
-            "metrics": self.metrics,
-            "crossings": [
-                {"cell": list(c.cell), "height": c.height, "strategy": c.strategy} for c in self.crossings
-            ],
-        }
+from .result import PlanResult
 
 
 class Planner(Protocol):

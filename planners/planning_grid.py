@@ -13,8 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .base import Crossing
 from .grid import Cell, GridMap, MapError
+from .result import Crossing
 
 
 @dataclass

@@ -63,11 +63,12 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .base import PlanResult, register
+from .base import register
 from .geometry import grid_crossings, los_exact, polyline_cells
 from .grid import GridMap
 from .params import ParamError, param
 from .planning_grid import planning_grid
+from .result import PlanResult
 from .stochastic_common import stochastic_result
 from .warmup import ensure_for
 

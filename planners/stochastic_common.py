@@ -18,10 +18,10 @@ import numpy as np
 from numba import njit
 
 from .astar import finish
-from .base import PlanResult
 from .geometry import los_exact, polyline_cells
 from .grid import GridMap
 from .planning_grid import PlanningGrid
+from .result import PlanResult, PlanStatus
 
 #: The registry names of the stochastic planners (their `expanded` is not a count of distinct cells).
 STOCHASTIC_PLANNERS = ("rrt", "rrt-star", "aco", "aco-ga", "ssa", "issa")
@@ -84,7 +84,8 @@ def stochastic_result(
     mask: np.ndarray | None,
     elapsed_ms: float,
 ) -> PlanResult:
-    """`astar.finish` for the stochastic planners: same metrics; cost = length; empty paths if not found."""
+    """`astar.finish` for the stochastic planners: same metrics; cost = length; empty paths if not found.
+    Not found means the planner ran out of its budget (iterations or time): status BUDGET_EXHAUSTED."""
     from .metrics import path_length
 
     if not found or path is None or raw_path is None:
@@ -94,4 +95,7 @@ def stochastic_result(
     path = np.asarray(path, dtype=np.float64)
     raw_path = np.asarray(raw_path, dtype=np.int64)
     cost = path_length(path) if found else float("nan")
-    return finish(name, gm, pg, found, raw_path, path, cost, int(expanded), int(generated), mask, elapsed_ms)
+    status = PlanStatus.FOUND if found else PlanStatus.BUDGET_EXHAUSTED
+    return finish(
+        name, gm, pg, found, raw_path, path, cost, int(expanded), int(generated), mask, elapsed_ms, status
+    )

@@ -53,12 +53,13 @@ import numpy as np
 from numba import njit, objmode
 
 from .astar import finish
-from .base import PlanResult, register
+from .base import register
 from .geometry import EPS, _piece_ok, _point_ok, polyline_cells
 from .grid import GridMap
 from .open_list import new_open_list, pop, push
 from .params import param
 from .planning_grid import planning_grid
+from .result import PlanResult, PlanStatus
 from .warmup import ensure_for
 
 OPEN, CLOSED = 1, 2
@@ -321,7 +322,10 @@ class VisGraph:
         found = len(path) > 0
         cells = polyline_cells(pg.blocked, path) if found else np.zeros((0, 2), np.int64)
         elapsed = (time.perf_counter() - t0) * 1e3
-        result = finish(self.name, gm, pg, found, cells, path, cost, expanded, generated, None, elapsed)
+        status = PlanStatus.BUDGET_EXHAUSTED if out_of_time else None
+        result = finish(
+            self.name, gm, pg, found, cells, path, cost, expanded, generated, None, elapsed, status
+        )
         if out_of_time:  # only then: the other metrics are the ones every planner reports
             result.metrics["budget_exhausted"] = True
         return result

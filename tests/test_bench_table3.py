@@ -16,9 +16,10 @@ import pytest
 from app.cli import main as cli_main
 from app.paths import MAPS_DIR
 from planners import base
-from planners.base import PlanResult, make_planner
+from planners.base import make_planner
 from planners.io import load_map
 from planners.params import param
+from planners.result import PlanResult
 
 from .movingai_data import movingai_dir
 

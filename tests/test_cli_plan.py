@@ -101,8 +101,8 @@ def test_plan_no_path_exits_3_with_found_false(tmp_path):
         "grid: |\n  ..#..\n  ..#..\n"
     )
     out = json.loads(run("plan", str(m), "--json", check_rc=3).stdout)  # 3: no path (plan --help)
-    assert out["found"] is False and out["path"] == []
-    assert "found: no" in run("plan", str(m), check_rc=3).stdout
+    assert out["found"] is False and out["path"] == [] and out["status"] == "no_path"
+    assert "found: no  status: no_path" in run("plan", str(m), check_rc=3).stdout
     assert "3 no path" in " ".join(run("plan", "--help").stdout.split())
 
 

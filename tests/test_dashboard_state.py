@@ -17,8 +17,8 @@ from app.dashboard.geometry import (
 )
 from app.dashboard.planning import LatestWorker, PlanOutcome, metrics_rows, reduction_pct
 from app.dashboard.state import AppState, DashboardConfig, Tool
-from planners.base import PlanResult
 from planners.grid import Cell, GridMap, empty_map
+from planners.result import PlanResult
 
 
 def small_map() -> GridMap:

@@ -246,6 +246,7 @@ def test_visgraph_time_budget_stops_with_a_status():
     gm = random_map(512, 512, 0.3, seed=1)  # tens of seconds without a budget
     r = make_planner("visgraph", {"time_budget_ms": 50}).plan(gm)
     assert r.found is False and r.metrics["budget_exhausted"] is True and r.metrics["length"] is None
+    assert r.status.value == "budget_exhausted" and r.to_json()["status"] == "budget_exhausted"
 
 
 def test_visgraph_budget_does_not_change_a_result_within_it():

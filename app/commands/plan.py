@@ -89,7 +89,8 @@ def run(args: argparse.Namespace) -> int:
 
 def _print_table(args, gm, result, s, g) -> None:
     print(f"planner {args.planner} on {args.map} ({gm.width}x{gm.height}, {gm.resolution:g} m/cell)")
-    print(f"start {tuple(s)}  goal {tuple(g)}  found: {'yes' if result.found else 'no'}")
+    found = "yes" if result.found else "no"
+    print(f"start {tuple(s)}  goal {tuple(g)}  found: {found}  status: {result.status.value}")
     for k in ("expanded", "generated", "length", "length_m", "turns", "turn_deg", "min_clearance", "time_ms"):
         print(f"  {k:<14} {_fmt(result.metrics.get(k))}")
     if result.metrics.get("budget_exhausted"):
