@@ -55,13 +55,15 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .base import register
 from .grid import GridMap
 from .params import param
 from .planning_grid import planning_grid
+from .registry import register
 from .result import PlanResult
 from .stochastic_common import DIRS, move_table, stochastic_result
 from .warmup import ensure_for
+
+REGISTERS_PLANNERS = True  # planners.registry imports this module to find its planners
 
 _ETA_FLOOR = 0.01  # distance floor of η = 1/d: the goal cell gets η = 100
 _DIR_INDEX = np.full((3, 3), -1, np.int64)
@@ -581,7 +583,13 @@ def _plan(name: str, c: ACOConfig, ga: bool, gm: GridMap, start, goal) -> PlanRe
     return stochastic_result(name, gm, pg, found, path, cells, moves, cands, mask, elapsed)
 
 
-@register("aco", ACOConfig, "ant colony optimisation (Ant System, Dorigo et al. 1996), 8-connected grid")
+@register(
+    "aco",
+    ACOConfig,
+    "ant colony optimisation (Ant System, Dorigo et al. 1996), 8-connected grid",
+    stochastic=True,
+    budget_fields=("ants", "iterations"),
+)
 class ACO:
     def __init__(self, config: ACOConfig | None = None):
         self.config = config or ACOConfig()
@@ -590,7 +598,13 @@ class ACO:
         return _plan(self.name, self.config, False, gm, start, goal)
 
 
-@register("aco-ga", ACOGAConfig, "ACO whose ant paths a genetic algorithm refines each iteration")
+@register(
+    "aco-ga",
+    ACOGAConfig,
+    "ACO whose ant paths a genetic algorithm refines each iteration",
+    stochastic=True,
+    budget_fields=("ants", "iterations", "ga_generations"),
+)
 class ACOGA:
     def __init__(self, config: ACOGAConfig | None = None):
         self.config = config or ACOGAConfig()

@@ -15,13 +15,15 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
-from .base import register
 from .grid import GridMap
 from .params import param
 from .planning_grid import PlanningGrid, crossings_along, planning_grid
+from .registry import register
 from .result import PlanResult, PlanStatus
 from .search_kernel import run_search
 from .warmup import ensure_for
+
+REGISTERS_PLANNERS = True  # planners.registry imports this module to find its planners
 
 _HEUR = ("euclidean", "manhattan", "chebyshev", "octile")
 _CORNER = ("allow", "nocut")

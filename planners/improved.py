@@ -28,14 +28,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from .astar import finish
-from .base import register
 from .grid import GridMap
 from .params import ParamError, param
 from .planning_grid import planning_grid
+from .registry import register
 from .result import PlanResult
 from .search_kernel import run_search
 from .smoothing import smooth
 from .warmup import ensure_for
+
+REGISTERS_PLANNERS = True  # planners.registry imports this module to find its planners
 
 
 @dataclass(frozen=True)

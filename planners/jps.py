@@ -40,13 +40,15 @@ import numpy as np
 from numba import njit
 
 from .astar import finish
-from .base import register
 from .grid import GridMap
 from .open_list import new_open_list, pop, push
 from .planning_grid import planning_grid
+from .registry import register
 from .result import PlanResult
 from .search_kernel import N8_DX, N8_DY
 from .warmup import ensure_for
+
+REGISTERS_PLANNERS = True  # planners.registry imports this module to find its planners
 
 OPEN, CLOSED = 1, 2
 SQRT2 = math.sqrt(2.0)

@@ -40,14 +40,16 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .base import register
 from .geometry import los_exact, polyline_cells
 from .grid import GridMap
 from .params import param
 from .planning_grid import planning_grid
+from .registry import register
 from .result import PlanResult
 from .stochastic_common import stochastic_result
 from .warmup import ensure_for
+
+REGISTERS_PLANNERS = True  # planners.registry imports this module to find its planners
 
 _BLOCK = 256  # iterations per kernel call (random numbers are drawn per block)
 
@@ -398,7 +400,13 @@ def _plan(name: str, cfg, star: bool, gm: GridMap, start, goal) -> PlanResult:
     return stochastic_result(name, gm, pg, found, path, raw, n - 1, samples, mask, elapsed)
 
 
-@register("rrt", RRTConfig, "RRT (LaValle 1998), goal-biased, continuous plane, stops at the first path")
+@register(
+    "rrt",
+    RRTConfig,
+    "RRT (LaValle 1998), goal-biased, continuous plane, stops at the first path",
+    stochastic=True,
+    budget_fields=("iterations",),
+)
 class RRT:
     def __init__(self, config: RRTConfig | None = None):
         self.config = config or RRTConfig()
@@ -407,7 +415,13 @@ class RRT:
         return _plan(self.name, self.config, False, gm, start, goal)
 
 
-@register("rrt-star", RRTStarConfig, "RRT* (Karaman & Frazzoli 2011), shrinking rewire radius")
+@register(
+    "rrt-star",
+    RRTStarConfig,
+    "RRT* (Karaman & Frazzoli 2011), shrinking rewire radius",
+    stochastic=True,
+    budget_fields=("iterations",),
+)
 class RRTStar:
     def __init__(self, config: RRTStarConfig | None = None):
         self.config = config or RRTStarConfig()

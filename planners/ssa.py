@@ -63,14 +63,16 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .base import register
 from .geometry import grid_crossings, los_exact, polyline_cells
 from .grid import GridMap
 from .params import ParamError, param
 from .planning_grid import planning_grid
+from .registry import register
 from .result import PlanResult
 from .stochastic_common import stochastic_result
 from .warmup import ensure_for
+
+REGISTERS_PLANNERS = True  # planners.registry imports this module to find its planners
 
 
 @dataclass(frozen=True)
@@ -350,7 +352,13 @@ def _plan(name: str, c: SSAConfig, improved: bool, gm: GridMap, start, goal) -> 
     )
 
 
-@register("ssa", SSAConfig, "sparrow search algorithm (Xue & Shen 2020) over k waypoints")
+@register(
+    "ssa",
+    SSAConfig,
+    "sparrow search algorithm (Xue & Shen 2020) over k waypoints",
+    stochastic=True,
+    budget_fields=("population", "iterations"),
+)
 class SSA:
     def __init__(self, config: SSAConfig | None = None):
         self.config = config or SSAConfig()
@@ -360,7 +368,13 @@ class SSA:
         return _plan(self.name, self.config, False, gm, start, goal)
 
 
-@register("issa", ISSAConfig, "improved SSA (ASFSSA form: tent init, Lévy producers, spiral scroungers)")
+@register(
+    "issa",
+    ISSAConfig,
+    "improved SSA (ASFSSA form: tent init, Lévy producers, spiral scroungers)",
+    stochastic=True,
+    budget_fields=("population", "iterations"),
+)
 class ISSA:
     def __init__(self, config: ISSAConfig | None = None):
         self.config = config or ISSAConfig()

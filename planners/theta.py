@@ -35,14 +35,16 @@ import numpy as np
 from numba import njit
 
 from .astar import finish
-from .base import register
 from .geometry import los_exact, polyline_cells
 from .grid import GridMap
 from .open_list import new_open_list, pop, push
 from .planning_grid import planning_grid
+from .registry import register
 from .result import PlanResult
 from .search_kernel import N8_DX, N8_DY
 from .warmup import ensure_for
+
+REGISTERS_PLANNERS = True  # planners.registry imports this module to find its planners
 
 OPEN, CLOSED = 1, 2
 

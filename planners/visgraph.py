@@ -53,14 +53,16 @@ import numpy as np
 from numba import njit, objmode
 
 from .astar import finish
-from .base import register
 from .geometry import EPS, _piece_ok, _point_ok, polyline_cells
 from .grid import GridMap
 from .open_list import new_open_list, pop, push
 from .params import param
 from .planning_grid import planning_grid
+from .registry import register
 from .result import PlanResult, PlanStatus
 from .warmup import ensure_for
+
+REGISTERS_PLANNERS = True  # planners.registry imports this module to find its planners
 
 OPEN, CLOSED = 1, 2
 

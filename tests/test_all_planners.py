@@ -1,5 +1,5 @@
 """Properties every registered planner must have, parametrized over `planner_names()` (a planner merged
-later is picked up without touching this file). Stochastic planners (Config with a ``seed``) run with their
+later is picked up without touching this file). Stochastic planners (registered ``stochastic=True``) run with their
 budget fields (iterations, ants, ...) scaled down by `planners.kinds.small_budget`.
 
 On seeded random maps (`planners.grid.random_map`): a path runs from start to goal, every segment passes
@@ -15,13 +15,14 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from planners.base import make_planner, planner_info, planner_names
 from planners.geometry import los_exact
 from planners.grid import Cell, GridMap, random_map
 from planners.kinds import budget_fields, is_stochastic, small_budget
 from planners.metrics import path_length
-from planners.params import ParamError, param
+from planners.params import ParamError, param, specs
 from planners.planning_grid import planning_grid
+from planners.registry import PlannerInfo, make_planner, planner_info, planner_names
+from planners.result import PlanStatus
 
 NAMES = planner_names()
 REFERENCE = "visgraph"
@@ -143,6 +144,9 @@ def test_an_unreachable_goal_is_not_found(name):
     for gm in (enclosed_goal(), walled_off()):
         r = plan(name, gm)
         assert not r.found, (name, gm.name)
+        # a stochastic planner cannot prove there is no path: it stops on its budget
+        want = PlanStatus.BUDGET_EXHAUSTED if is_stochastic(name) else PlanStatus.NO_PATH
+        assert r.status is want, (name, gm.name, r.status)
         assert len(r.path) == 0 and r.metrics["length"] is None, (name, gm.name)
         assert set(r.metrics) == COMMON_KEYS, name
 
@@ -171,28 +175,39 @@ class _BudgetConfig:
     step: float = param(2.0, lo=0.1, hi=10.0)
 
 
+#: Declared traits (`planners.registry.register`); `max_steps` is an int field but not declared a budget.
+_BUDGET = PlannerInfo(
+    "fake-budget",
+    factory=lambda cfg: None,
+    config_cls=_BudgetConfig,
+    summary="test only",
+    stochastic=True,
+    budget_fields=("iterations", "ants", "ga_generations", "population"),
+)
+
+
 def test_small_budget_scales_only_the_budget_fields_within_their_ranges():
-    assert is_stochastic(_BudgetConfig)
-    assert [s.name for s in budget_fields(_BudgetConfig)] == [
+    assert is_stochastic(_BUDGET)
+    assert [s.name for s in budget_fields(_BUDGET)] == [
         "iterations",
         "ants",
         "ga_generations",
         "population",
     ]
-    assert small_budget(_BudgetConfig, 0.1) == {
+    assert small_budget(_BUDGET, 0.1) == {
         "iterations": 10,
         "ants": 5,
         "ga_generations": 1,
         "population": 5,
     }
     # at least 1 and the field's own minimum (population >= 2); a value at the default is left out
-    assert small_budget(_BudgetConfig, 0.02) == {
+    assert small_budget(_BUDGET, 0.02) == {
         "iterations": 2,
         "ants": 1,
         "ga_generations": 1,
         "population": 2,
     }
-    assert small_budget(_BudgetConfig, 1.0) == {}
+    assert small_budget(_BUDGET, 1.0) == {}
 
 
 def test_the_small_budgets_of_every_registered_planner_are_valid_overrides():
@@ -201,6 +216,20 @@ def test_the_small_budgets_of_every_registered_planner_are_valid_overrides():
             make_planner(name, small_budget(name, f))  # in range: no ParamError
         assert is_stochastic(name) == ("seed" in planner_info(name).config_cls.__dataclass_fields__)
     assert not is_stochastic("astar") and small_budget("astar") == {}
+
+
+def test_the_declared_traits_of_every_registered_planner_match_its_config():
+    """Declarations can't rot: a stochastic planner has a seed field, its budget fields are int fields of its
+    Config, and a planner with a seed field is declared stochastic (a seedless random planner, or a seeded
+    deterministic one, would break table3's runs per seed)."""
+    for name in planner_names(kind=None):
+        info = planner_info(name)
+        by_name = {s.name: s for s in specs(info.config_cls)}
+        assert info.stochastic == ("seed" in by_name), name
+        assert len(set(info.budget_fields)) == len(info.budget_fields), name
+        for b in info.budget_fields:
+            assert b in by_name and by_name[b].type is int and b != "seed", (name, b)
+        assert info.budget_fields or not info.stochastic, name  # a stochastic planner has a budget
 
 
 def test_an_unknown_setting_is_a_one_line_error_naming_it_for_every_planner():

@@ -1,6 +1,6 @@
 """`trenchnav bench table3`: generic over the registry. Two fake planners are registered for these tests only
-(and removed after): a stochastic one (its Config has a `seed`) whose result depends on the seed in a known
-way, and a slow one that runs past the budget on maps larger than map1. Expectations are computed here from
+(and removed after): a stochastic one (declared stochastic; its Config has a `seed`) whose result depends on
+the seed in a known way, and a slow one that runs past the budget on maps larger than map1. Expectations are computed here from
 the planners the fakes delegate to."""
 
 from __future__ import annotations
@@ -15,11 +15,11 @@ import pytest
 
 from app.cli import main as cli_main
 from app.paths import MAPS_DIR
-from planners import base
-from planners.base import make_planner
+from planners import registry
 from planners.io import load_map
 from planners.params import param
-from planners.result import PlanResult
+from planners.registry import make_planner
+from planners.result import PlanResult, PlanStatus
 
 from .movingai_data import movingai_dir
 
@@ -45,6 +45,7 @@ class FakeStoch:
             return dataclasses.replace(
                 r,
                 found=False,
+                status=PlanStatus.BUDGET_EXHAUSTED,  # as a real stochastic planner reports it
                 path=np.zeros((0, 2)),
                 raw_path=np.zeros((0, 2), np.int64),
                 metrics={**r.metrics, "length": None},
@@ -71,11 +72,13 @@ class FakeSlow:
 
 @pytest.fixture
 def fakes():
-    base.register("fake-stoch", FakeStochConfig, "test only")(FakeStoch)
-    base.register("fake-slow", FakeSlowConfig, "test only")(FakeSlow)
+    registry.register(
+        "fake-stoch", FakeStochConfig, "test only", stochastic=True, budget_fields=("iterations",)
+    )(FakeStoch)
+    registry.register("fake-slow", FakeSlowConfig, "test only")(FakeSlow)
     yield
     for n in ("fake-stoch", "fake-slow"):
-        base._REGISTRY.pop(n, None)
+        registry.unregister(n)
 
 
 def bench(capsys, *args: str) -> str:

@@ -15,9 +15,9 @@ import pytest
 
 from app.dashboard.planning import PLANNER_TITLES
 from app.dashboard.server import create_dashboard
-from planners import base
-from planners.base import make_planner
+from planners import registry
 from planners.grid import Cell, GridMap
+from planners.registry import make_planner
 
 from .test_dashboard_server import free_port, wait_drawn
 
@@ -53,7 +53,7 @@ def wait_for(cond, timeout=60.0, what=""):
 
 @pytest.fixture(scope="module")
 def dash():
-    base.register("gated", GatedConfig, "test only")(Gated)
+    registry.register("gated", GatedConfig, "test only")(Gated)
     cells = np.zeros((12, 12), dtype=np.uint8)
     gm = GridMap(cells=cells, resolution=0.5, start=(0, 0), goal=(11, 11), name="extras-test")
     server, d = create_dashboard(gm, port=free_port())
@@ -64,11 +64,11 @@ def dash():
         GATE.set()
         d.close()
         server.stop()
-        base._REGISTRY.pop("gated", None)
+        registry.unregister("gated")
 
 
 def test_every_registered_planner_has_a_title():
-    for n in base.planner_names():
+    for n in registry.planner_names():
         assert n in PLANNER_TITLES or n == "gated", n
     for n in ("visgraph", "theta", "lazy-theta", "jps", "rrt", "rrt-star", "aco", "aco-ga", "ssa", "issa"):
         assert PLANNER_TITLES[n] and PLANNER_TITLES[n] != n

@@ -9,11 +9,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from planners.base import make_planner, planner_names
 from planners.geometry import los_clear, los_exact, path_clearance, segment_box_dist
 from planners.grid import Cell, GridMap, MapError, random_map
 from planners.metrics import path_length, path_metrics, turn_angles
 from planners.params import ParamError
+from planners.registry import make_planner, planner_names
 from planners.smoothing import key_points, smooth
 from planners.stochastic_common import STOCHASTIC_PLANNERS
 

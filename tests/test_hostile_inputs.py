@@ -22,11 +22,11 @@ import numpy as np
 import pytest
 
 from app.dashboard.state import AppState, parse_map
-from planners.base import make_planner
 from planners.dwa.config import DWAConfig
 from planners.grid import Cell, GridMap, MapError, random_map
 from planners.io import MapWarning, load_map, loads_map
 from planners.limits import LIMITS
+from planners.registry import make_planner
 
 from . import hostile_inputs as H
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import pytest
 
-from planners.base import make_planner
 from planners.io import load_movingai, load_scen
+from planners.registry import make_planner
 
 from .movingai_data import maps_with_scen
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from planners.grid import GridMap
-from planners.base import make_planner
+from planners.registry import make_planner
 from planners.result import PlanResult, PlanStatus
 
 GRID_PLANNERS = ("astar", "dijkstra", "improved", "jps", "theta", "lazy-theta", "visgraph")

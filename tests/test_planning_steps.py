@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from planners.base import make_planner
 from planners.crossing.cost import CrossingCostConfig, crossing_duration
 from planners.grid import Cell, GridMap
+from planners.registry import make_planner
 
 
 def corridor(step_h: float, detour: bool, resolution: float = 0.1, long_detour: bool = False) -> GridMap:

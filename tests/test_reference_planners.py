@@ -15,11 +15,11 @@ import pytest
 
 from app.cli import main as cli_main
 from app.paths import MAPS_DIR
-from planners.base import make_planner, planner_names
 from planners.geometry import los_exact
 from planners.grid import Cell, GridMap, MapError, random_map
 from planners.io import load_movingai, load_scen
 from planners.metrics import path_length
+from planners.registry import make_planner, planner_names
 from planners.visgraph import convex_corners, los_walk, polyline_cells
 
 from .movingai_data import maps_with_scen, movingai_dir

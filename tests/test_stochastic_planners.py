@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 
 from app.paths import MAPS_DIR
-from planners.base import make_planner, planner_names
 from planners.geometry import los_exact
 from planners.geometry import polyline_cells as traversed_cells
 from planners.grid import GridMap, random_map
 from planners.io import load_map
 from planners.metrics import path_length
 from planners.params import ParamError
+from planners.registry import make_planner, planner_names
 from planners.stochastic_common import DIRS, STOCHASTIC_PLANNERS, move_table
 
 from .oracles import _seg_ok, any_angle_optimum, dijkstra_oracle, grid_from_rows

@@ -12,9 +12,9 @@ from numba.core.registry import CPUDispatcher
 
 import planners
 from planners import warmup
-from planners.base import make_planner, planner_names
 from planners.io import load_map
 from planners.kinds import small_budget
+from planners.registry import make_planner, planner_names
 
 MAP1 = Path(__file__).resolve().parents[1] / "maps" / "map1.yaml"
 

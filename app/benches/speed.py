@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from app.paths import MAPS_DIR, MOVINGAI_DIR
-from planners.base import make_planner
+from planners.registry import make_planner
 from planners.warmup import ensure
 
 NAME = "speed"

@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from app.paths import MAPS_DIR
-from planners.base import make_planner
 from planners.grid import random_map
+from planners.registry import make_planner
 
 NAME = "table2"
 HELP = "Rebuild Table II (traditional vs improved A*) on the bundled maps and 100 random maps, with ablation."
@@ -58,9 +58,7 @@ def _metrics(name: str, sets: dict, gm) -> dict | None:
 def random_suite(seeds: int):
     """`seeds` connected random maps per density: seeds 0, 1, 2, ... with maps whose start and goal are not
     connected (no planner can find a path) skipped, so the means are over exactly 4 x `seeds` maps."""
-    from planners.base import make_planner as _mk
-
-    probe = _mk("dijkstra", {"corner": "nocut"})  # the stricter rule: then both planners can find a path
+    probe = make_planner("dijkstra", {"corner": "nocut"})  # the stricter rule: then both planners can find a path
     for d in DENSITIES:
         found, s = 0, 0
         while found < seeds:

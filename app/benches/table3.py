@@ -4,7 +4,7 @@ Three parts, all generic over the planner registry (the only per-planner data is
 
 1. Table III on maps/map1.yaml: time and length of every registered planner, the paper's figures beside
    ours, the ratio of each length to `visgraph`'s (the exact Euclidean shortest path); stochastic planners
-   (their Config has a ``seed`` field, `planners.kinds`) over seeds 0..N-1 (``--seeds``, default 20) with
+   (registered ``stochastic=True``: a ``seed`` field, `planners.kinds`) over seeds 0..N-1 (``--seeds``, default 20) with
    the mean, sample std, min–max of length and time and the success count.
 2. Every planner on every bundled map (maps/*.yaml).
 3. Every planner on a sample of MovingAI problems (``--problems`` per map, taken evenly across the .scen file).
@@ -41,9 +41,9 @@ import numpy as np
 
 from app.errors import UserError
 from app.paths import MAPS_DIR, MOVINGAI_DIR
-from planners.base import make_planner, planner_names
 from planners.grid import GridMap
 from planners.kinds import is_stochastic, small_budget
+from planners.registry import make_planner, planner_names
 
 NAME = "table3"
 HELP = "Rebuild Table III (search time, path length) for every registered planner, then bundled and MovingAI maps."

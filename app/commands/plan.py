@@ -7,8 +7,8 @@ import json
 import math
 import sys
 
-from planners.base import make_planner, planner_info, planner_names
 from planners.params import ParamError, parse_assignments
+from planners.registry import make_planner, planner_info, planner_names
 
 NAME = "plan"
 HELP = "Plan a global path on a map with one of the registered planners."

@@ -21,9 +21,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Generic, TypeVar
 
-from planners.base import make_planner
 from planners.grid import GridMap, MapError
 from planners.params import ParamError
+from planners.registry import make_planner
 from planners.result import PlanResult
 
 from .text import html_text

@@ -154,7 +154,7 @@ class Dashboard:
         self._param_widgets: dict[tuple[str, str], Any] = {}
         self._save_fields: dict[int, Any] = {}  # client id -> that tab's own "Save as" field
         try:
-            from planners.base import planner_names
+            from planners.registry import planner_names
 
             self.planner_names = planner_names()
             self.planner_error = ""
@@ -1057,7 +1057,7 @@ def param_groups() -> dict[str, type]:
     """The parameter groups shown in the Parameters tab, from the algorithms' own config dataclasses."""
     groups: dict[str, type] = {}
     try:
-        from planners.base import planner_info, planner_names
+        from planners.registry import planner_info, planner_names
 
         for name in (IMPROVED, BASE, *[n for n in planner_names() if n not in (BASE, IMPROVED)]):
             groups[name] = planner_info(name).config_cls

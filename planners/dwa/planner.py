@@ -41,6 +41,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..params import ParamError
+from ..registry import register
 from .config import DWAConfig, RobotLimits
 from .critics import CRITICS, CriticInput
 from .window import arc, dynamic_window, sample_window
@@ -377,6 +378,19 @@ LOCAL_PLANNERS: dict[str, LocalPlannerInfo] = {
         ),
     )
 }
+
+
+REGISTERS_PLANNERS = True  # planners.registry: the DWA variants are its kind="local" planners
+
+
+def _register_local(info: LocalPlannerInfo) -> None:
+    @register(info.name, DWAConfig, info.summary, kind="local", defaults={"critics": info.critics})
+    def factory(config: DWAConfig) -> DWAPlanner:
+        return DWAPlanner(info.name, RobotLimits(), config)
+
+
+for _info in LOCAL_PLANNERS.values():
+    _register_local(_info)
 
 
 def local_planner_names() -> list[str]:

@@ -1,6 +1,6 @@
 """Global + local planning fused in one simulated episode (section 3.2 of the paper).
 
-The global planner (`planners.base.make_planner(name).plan`) plans on the map *as known*: known obstacles
+The global planner (`planners.registry.make_planner(name).plan`) plans on the map *as known*: known obstacles
 only at first. Its path's waypoints are the sub-goals. Each control period the robot:
 
 1. senses: unknown obstacles within sensor range join its local map (and stay); moving obstacles within
@@ -37,9 +37,9 @@ from typing import Any
 
 import numpy as np
 
-from ..base import make_planner
 from ..grid import GridMap
 from ..params import ParamError, as_dict
+from ..registry import make_planner
 from .config import DWAConfig, RobotLimits, SimConfig, split_overrides
 from .planner import DWAPlanner, Obstacles, default_config, make_local_planner
 from .window import dynamic_window, step, wrap

@@ -384,7 +384,7 @@ def test_the_step_height_slider_changes_the_classification(live, browser):
 
 
 def test_typing_a_parameter_value_replans(live, browser):
-    from planners.base import make_planner
+    from planners.registry import make_planner
 
     page, _ = live.shared(browser)
     open_tab(page, "Parameters")
