@@ -16,6 +16,7 @@ import time
 from dataclasses import dataclass
 
 from .grid import GridMap
+from .metrics import path_metrics
 from .params import param
 from .planning_grid import PlanningGrid, crossings_along, planning_grid
 from .registry import register
@@ -94,8 +95,6 @@ def finish(
     status: PlanStatus | None = None,
 ) -> PlanResult:
     """Assemble a PlanResult with the metrics of `planners.metrics`; `status` defaults to FOUND / NO_PATH."""
-    from .metrics import path_metrics
-
     metrics = {
         "expanded": expanded,
         "generated": generated,

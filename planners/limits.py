@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .params import param
+from .text import MESSAGE_CHARS
 
 MIB = 1024 * 1024
 
@@ -66,7 +67,7 @@ class InputLimits:
         help="deepest nesting of YAML collections",
     )
     message_chars: int = param(
-        80,
+        MESSAGE_CHARS,
         lo=16,
         hi=10_000,
         unit="characters",

@@ -20,6 +20,7 @@ from numba import njit
 from .astar import finish
 from .geometry import los_exact, polyline_cells
 from .grid import GridMap
+from .metrics import path_length
 from .planning_grid import PlanningGrid
 from .result import PlanResult, PlanStatus
 
@@ -86,8 +87,6 @@ def stochastic_result(
 ) -> PlanResult:
     """`astar.finish` for the stochastic planners: same metrics; cost = length; empty paths if not found.
     Not found means the planner ran out of its budget (iterations or time): status BUDGET_EXHAUSTED."""
-    from .metrics import path_length
-
     if not found or path is None or raw_path is None:
         path = np.zeros((0, 2), np.float64)
         raw_path = np.zeros((0, 2), np.int64)

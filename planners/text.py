@@ -11,15 +11,15 @@ _repr.maxlist = _repr.maxtuple = _repr.maxset = _repr.maxfrozenset = _repr.maxdi
 _repr.maxstring = _repr.maxother = 60
 _repr.maxlong = 40
 
+#: The default of `short_repr`'s `limit`, and of `planners.limits.InputLimits.message_chars` (which reads it
+#: from here: limits imports params, which imports this module, so this module imports neither).
+MESSAGE_CHARS = 80
+
 
 def short_repr(value: Any, limit: int | None = None) -> str:
-    """`repr(value)` in bounded time and at most `limit` characters (default
-    `planners.limits.InputLimits.message_chars`), on one line."""
-    if limit is None:
-        from .limits import LIMITS  # lazy: planners.limits imports planners.params, which imports us
-
-        limit = LIMITS.message_chars
-    n = int(limit)
+    """`repr(value)` in bounded time and at most `limit` characters (default `MESSAGE_CHARS`, the default
+    of `planners.limits.InputLimits.message_chars`), on one line."""
+    n = int(MESSAGE_CHARS if limit is None else limit)
     try:
         text = _repr.repr(value)
     except Exception:  # a value whose repr fails: name its type

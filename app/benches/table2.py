@@ -58,7 +58,8 @@ def _metrics(name: str, sets: dict, gm) -> dict | None:
 def random_suite(seeds: int):
     """`seeds` connected random maps per density: seeds 0, 1, 2, ... with maps whose start and goal are not
     connected (no planner can find a path) skipped, so the means are over exactly 4 x `seeds` maps."""
-    probe = make_planner("dijkstra", {"corner": "nocut"})  # the stricter rule: then both planners can find a path
+    # the stricter rule: then both planners can find a path
+    probe = make_planner("dijkstra", {"corner": "nocut"})
     for d in DENSITIES:
         found, s = 0, 0
         while found < seeds:

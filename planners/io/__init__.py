@@ -27,6 +27,7 @@ from planners.limits import LIMITS, InputLimits
 
 from . import movingai, ros, yaml_format
 from ._common import MAX_FILE_BYTES, YamlDoc, read_limited, remove_stale_temps, write_atomic
+from .archive import is_zip, load_archive
 from .movingai import MapWarning, Scenario, load_movingai, load_scen
 from .ros import save_ros
 
@@ -91,10 +92,8 @@ def loads_map(
 def parse_upload(filename: str, content: bytes, *, limits: InputLimits | None = None) -> GridMap:
     """An uploaded file: a `.zip` (one map, and a ROS map's image: `archive.load_archive`) or one map file
     (`loads_map`). Every refusal is a one-line MapError naming the file and, where it applies, the limit."""
-    from .archive import is_zip, load_archive
-
     if filename.lower().endswith(".zip") or is_zip(content):
-        return load_archive(content, filename, limits=limits)
+        return load_archive(content, filename, load_one=loads_map, limits=limits)
     return loads_map(content, filename, limits=limits)
 
 

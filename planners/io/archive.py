@@ -19,6 +19,7 @@ import io
 import posixpath
 import re
 import zipfile
+from collections.abc import Callable
 
 from planners.grid import GridMap, MapError
 from planners.limits import LIMITS, InputLimits
@@ -36,10 +37,12 @@ def is_zip(content: bytes) -> bool:
     return content[:4] in (b"PK\x03\x04", b"PK\x05\x06")
 
 
-def load_archive(content: bytes, name: str, *, limits: InputLimits | None = None) -> GridMap:
-    """The validated GridMap of a zip holding exactly one map file (module docstring)."""
-    from . import loads_map
-
+def load_archive(
+    content: bytes, name: str, *, load_one: Callable[..., GridMap], limits: InputLimits | None = None
+) -> GridMap:
+    """The validated GridMap of a zip holding exactly one map file (module docstring). `load_one` reads that
+    file: `planners.io.loads_map` (given by `planners.io.parse_upload`, so this module needs no import of the
+    package that imports it)."""
     lim = limits or LIMITS
 
     def fail(msg: str) -> MapError:
@@ -128,4 +131,4 @@ def load_archive(content: bytes, name: str, *, limits: InputLimits | None = None
                 )
             return read(info), f"{name}/{joined}"
 
-        return loads_map(data, source, limits=lim, open_image=open_image)
+        return load_one(data, source, limits=lim, open_image=open_image)
