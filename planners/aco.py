@@ -49,19 +49,16 @@ counted in neither (only in `time_ms`); `expanded_mask` = the cells some ant vis
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
 
-from .grid import GridMap
+from .base import GridPlanner, Search
 from .params import param
-from .planning_grid import planning_grid
+from .planning_grid import PlanningGrid
 from .registry import register
-from .result import PlanResult
-from .stochastic_common import DIRS, move_table, stochastic_result
-from .warmup import ensure_for
+from .stochastic_common import DIRS, move_table
 
 REGISTERS_PLANNERS = True  # planners.registry imports this module to find its planners
 
@@ -566,10 +563,7 @@ def warm_up() -> None:
     _colony(b, (0, 0), (2, 2), ACOGAConfig(ants=3, iterations=2, ga_generations=2, mutation_rate=1.0), True)
 
 
-def _plan(name: str, c: ACOConfig, ga: bool, gm: GridMap, start, goal) -> PlanResult:
-    ensure_for(name)
-    t0 = time.perf_counter()
-    pg = planning_grid(gm, start, goal)
+def _search(c: ACOConfig, ga: bool, pg: PlanningGrid) -> Search:
     blocked = np.ascontiguousarray(pg.blocked, dtype=np.bool_)
     if pg.start == pg.goal:
         cells = np.array([pg.start], np.int64)
@@ -579,8 +573,7 @@ def _plan(name: str, c: ACOConfig, ga: bool, gm: GridMap, start, goal) -> PlanRe
         cells, moves, cands, mask = _colony(blocked, pg.start, pg.goal, c, ga)
     found = cells is not None
     path = cells.astype(np.float64) if found else None
-    elapsed = (time.perf_counter() - t0) * 1e3
-    return stochastic_result(name, gm, pg, found, path, cells, moves, cands, mask, elapsed)
+    return Search.sampled(found, path, cells, moves, cands, mask)
 
 
 @register(
@@ -590,12 +583,9 @@ def _plan(name: str, c: ACOConfig, ga: bool, gm: GridMap, start, goal) -> PlanRe
     stochastic=True,
     budget_fields=("ants", "iterations"),
 )
-class ACO:
-    def __init__(self, config: ACOConfig | None = None):
-        self.config = config or ACOConfig()
-
-    def plan(self, gm: GridMap, start=None, goal=None) -> PlanResult:
-        return _plan(self.name, self.config, False, gm, start, goal)
+class ACO(GridPlanner):
+    def search(self, pg: PlanningGrid, t0: float) -> Search:
+        return _search(self.config, False, pg)
 
 
 @register(
@@ -605,9 +595,6 @@ class ACO:
     stochastic=True,
     budget_fields=("ants", "iterations", "ga_generations"),
 )
-class ACOGA:
-    def __init__(self, config: ACOGAConfig | None = None):
-        self.config = config or ACOGAConfig()
-
-    def plan(self, gm: GridMap, start=None, goal=None) -> PlanResult:
-        return _plan(self.name, self.config, True, gm, start, goal)
+class ACOGA(GridPlanner):
+    def search(self, pg: PlanningGrid, t0: float) -> Search:
+        return _search(self.config, True, pg)

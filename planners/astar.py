@@ -12,17 +12,13 @@ traversable at the crossing cost of `planners.crossing` (see `planning_grid.py`)
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 
-from .grid import GridMap
-from .metrics import path_metrics
+from .base import GridPlanner, Search
 from .params import param
-from .planning_grid import PlanningGrid, crossings_along, planning_grid
+from .planning_grid import PlanningGrid
 from .registry import register
-from .result import PlanResult, PlanStatus
 from .search_kernel import run_search
-from .warmup import ensure_for
 
 REGISTERS_PLANNERS = True  # planners.registry imports this module to find its planners
 
@@ -56,17 +52,8 @@ class DijkstraConfig:
     )
 
 
-def grid_search_plan(
-    name: str,
-    gm: GridMap,
-    start: tuple[int, int] | None,
-    goal: tuple[int, int] | None,
-    heuristic: str,
-    corner: str,
-) -> PlanResult:
-    ensure_for(name)
-    t0 = time.perf_counter()
-    pg = planning_grid(gm, start, goal)
+def grid_search(pg: PlanningGrid, heuristic: str, corner: str) -> Search:
+    """The shared A* kernel on the planning grid (Dijkstra: heuristic "zero"); the path is the cell path."""
     found, cells, cost, expanded, generated, closed = run_search(
         pg.blocked,
         pg.start,
@@ -76,71 +63,16 @@ def grid_search_plan(
         level=pg.level,
         enter=pg.enter,
     )
-    elapsed = (time.perf_counter() - t0) * 1e3
-    return finish(name, gm, pg, found, cells, cells.astype(float), cost, expanded, generated, closed, elapsed)
-
-
-def finish(
-    name: str,
-    gm: GridMap,
-    pg: PlanningGrid,
-    found: bool,
-    cells,
-    path,
-    cost: float,
-    expanded: int,
-    generated: int,
-    closed,
-    elapsed_ms: float,
-    status: PlanStatus | None = None,
-) -> PlanResult:
-    """Assemble a PlanResult with the metrics of `planners.metrics`; `status` defaults to FOUND / NO_PATH."""
-    metrics = {
-        "expanded": expanded,
-        "generated": generated,
-        "time_ms": elapsed_ms,
-        "cost": cost if found else None,
-    }
-    if found:
-        metrics.update(path_metrics(path, pg.blocked, gm.resolution))
-    else:
-        metrics.update(
-            {
-                "length": None,
-                "length_m": None,
-                "turns": None,
-                "turn_deg": None,
-                "min_clearance": None,
-                "min_clearance_m": None,
-            }
-        )
-    return PlanResult(
-        planner=name,
-        found=found,
-        path=path,
-        raw_path=cells,
-        metrics=metrics,
-        expanded_mask=closed,
-        crossings=crossings_along(gm, pg, cells) if found else [],
-        cost=cost,
-        status=status,
-    )
+    return Search(found, cells, cost, expanded, generated, closed)
 
 
 @register("astar", AStarConfig, "traditional A* (Eq. 1), 8-connected")
-class AStar:
-    def __init__(self, config: AStarConfig | None = None):
-        self.config = config or AStarConfig()
-
-    def plan(self, gm: GridMap, start=None, goal=None) -> PlanResult:
-        c = self.config
-        return grid_search_plan(self.name, gm, start, goal, c.heuristic, c.corner)
+class AStar(GridPlanner):
+    def search(self, pg: PlanningGrid, t0: float) -> Search:
+        return grid_search(pg, self.config.heuristic, self.config.corner)
 
 
 @register("dijkstra", DijkstraConfig, "Dijkstra (A* with H = 0), 8-connected")
-class Dijkstra:
-    def __init__(self, config: DijkstraConfig | None = None):
-        self.config = config or DijkstraConfig()
-
-    def plan(self, gm: GridMap, start=None, goal=None) -> PlanResult:
-        return grid_search_plan(self.name, gm, start, goal, "zero", self.config.corner)
+class Dijkstra(GridPlanner):
+    def search(self, pg: PlanningGrid, t0: float) -> Search:
+        return grid_search(pg, "zero", self.config.corner)

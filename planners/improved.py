@@ -22,20 +22,16 @@
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
 
 import numpy as np
 
-from .astar import finish
-from .grid import GridMap
+from .base import GridPlanner, Search
 from .params import ParamError, param
-from .planning_grid import planning_grid
+from .planning_grid import PlanningGrid
 from .registry import register
-from .result import PlanResult
 from .search_kernel import run_search
 from .smoothing import smooth
-from .warmup import ensure_for
 
 REGISTERS_PLANNERS = True  # planners.registry imports this module to find its planners
 
@@ -163,21 +159,17 @@ def repulsive_field(blocked: np.ndarray, gain: float, radius: float) -> np.ndarr
 @register(
     "improved", ImprovedConfig, "the paper's improved A* (§2.2): adaptive, weighted, repulsive, smoothed"
 )
-class ImprovedAStar:
-    def __init__(self, config: ImprovedConfig | None = None):
-        self.config = config or ImprovedConfig()
-        if self.config.open_threshold > self.config.sparse_threshold:
+class ImprovedAStar(GridPlanner):
+    def check(self, config: ImprovedConfig) -> None:
+        if config.open_threshold > config.sparse_threshold:
             raise ParamError(
                 "open_threshold",
-                f"must be <= sparse_threshold ({self.config.sparse_threshold}): the 7×7 neighbourhood is for "
+                f"must be <= sparse_threshold ({config.sparse_threshold}): the 7×7 neighbourhood is for "
                 "sparser regions than the 5×5 one",
             )
 
-    def plan(self, gm: GridMap, start=None, goal=None) -> PlanResult:
+    def search(self, pg: PlanningGrid, t0: float) -> Search:
         c = self.config
-        ensure_for(self.name)
-        t0 = time.perf_counter()
-        pg = planning_grid(gm, start, goal)
         extra = None
         if c.repulsion and c.repulsion_gain > 0:
             extra = repulsive_field(pg.blocked, c.repulsion_gain, c.repulsion_radius)
@@ -208,8 +200,7 @@ class ImprovedAStar:
             )
         else:
             path = cells.astype(float)
-        elapsed = (time.perf_counter() - t0) * 1e3
-        return finish(self.name, gm, pg, found, cells, path, cost, expanded, generated, closed, elapsed)
+        return Search(found, cells, cost, expanded, generated, closed, path=path)
 
 
 def _smoothing_walls(blocked: np.ndarray, steps: np.ndarray, cells: np.ndarray) -> np.ndarray:

@@ -33,20 +33,16 @@ Steps: impassable steps are obstacles (`planning_grid`); passable ones are free 
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
 
-from .astar import finish
-from .grid import GridMap
+from .base import GridPlanner, Search
 from .open_list import new_open_list, pop, push
-from .planning_grid import planning_grid
+from .planning_grid import PlanningGrid
 from .registry import register
-from .result import PlanResult
 from .search_kernel import N8_DX, N8_DY
-from .warmup import ensure_for
 
 REGISTERS_PLANNERS = True  # planners.registry imports this module to find its planners
 
@@ -233,16 +229,6 @@ def warm_up() -> None:
 
 
 @register("jps", JPSConfig, "Jump Point Search (Harabor & Grastien 2011), no corner cutting: optimal like A*")
-class JumpPointSearch:
-    def __init__(self, config: JPSConfig | None = None):
-        self.config = config or JPSConfig()
-
-    def plan(self, gm: GridMap, start=None, goal=None) -> PlanResult:
-        ensure_for(self.name)
-        t0 = time.perf_counter()
-        pg = planning_grid(gm, start, goal)
-        found, cells, cost, expanded, generated, closed = jps_path(pg.blocked, pg.start, pg.goal)
-        elapsed = (time.perf_counter() - t0) * 1e3
-        return finish(
-            self.name, gm, pg, found, cells, cells.astype(float), cost, expanded, generated, closed, elapsed
-        )
+class JumpPointSearch(GridPlanner):
+    def search(self, pg: PlanningGrid, t0: float) -> Search:
+        return Search(*jps_path(pg.blocked, pg.start, pg.goal))

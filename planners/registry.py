@@ -108,7 +108,8 @@ def register(
     defaults: Mapping[str, Any] | None = None,
 ) -> Callable[[Any], Any]:
     """Decorator of a planner class (or a factory ``config -> planner``): register it under `name` with its
-    config dataclass and its declared traits (see the module docstring). Sets ``name`` on what it decorates.
+    config dataclass and its declared traits (see the module docstring). Sets ``name`` and ``config_cls`` on
+    what it decorates.
     A declaration that contradicts the config (a stochastic planner without ``seed``, a budget field that is
     not a field) is refused at once."""
     budget = tuple(budget_fields)
@@ -116,6 +117,7 @@ def register(
 
     def deco(obj: Any) -> Any:
         obj.name = name
+        obj.config_cls = config_cls
         _REGISTRY[name] = PlannerInfo(
             name=name,
             factory=obj,

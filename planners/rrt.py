@@ -40,14 +40,11 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from .base import GridPlanner, Search
 from .geometry import los_exact, polyline_cells
-from .grid import GridMap
 from .params import param
-from .planning_grid import planning_grid
+from .planning_grid import PlanningGrid
 from .registry import register
-from .result import PlanResult
-from .stochastic_common import stochastic_result
-from .warmup import ensure_for
 
 REGISTERS_PLANNERS = True  # planners.registry imports this module to find its planners
 
@@ -373,10 +370,7 @@ def gamma_star(blocked: np.ndarray) -> float:
     return 2.0 * math.sqrt(1.5) * math.sqrt(free / math.pi)
 
 
-def _plan(name: str, cfg, star: bool, gm: GridMap, start, goal) -> PlanResult:
-    ensure_for(name)
-    t0 = time.perf_counter()
-    pg = planning_grid(gm, start, goal)
+def _search(cfg, star: bool, pg: PlanningGrid) -> Search:
     blocked = np.ascontiguousarray(pg.blocked, dtype=np.bool_)
     gamma = cfg.gamma_factor * gamma_star(blocked) if star else 0.0
     path, nodes, n, samples = _run_tree(
@@ -396,8 +390,7 @@ def _plan(name: str, cfg, star: bool, gm: GridMap, start, goal) -> PlanResult:
     mask[ij[:, 1], ij[:, 0]] = True
     found = path is not None
     raw = polyline_cells(blocked, path) if found else None
-    elapsed = (time.perf_counter() - t0) * 1e3
-    return stochastic_result(name, gm, pg, found, path, raw, n - 1, samples, mask, elapsed)
+    return Search.sampled(found, path, raw, n - 1, samples, mask)
 
 
 @register(
@@ -407,12 +400,9 @@ def _plan(name: str, cfg, star: bool, gm: GridMap, start, goal) -> PlanResult:
     stochastic=True,
     budget_fields=("iterations",),
 )
-class RRT:
-    def __init__(self, config: RRTConfig | None = None):
-        self.config = config or RRTConfig()
-
-    def plan(self, gm: GridMap, start=None, goal=None) -> PlanResult:
-        return _plan(self.name, self.config, False, gm, start, goal)
+class RRT(GridPlanner):
+    def search(self, pg: PlanningGrid, t0: float) -> Search:
+        return _search(self.config, False, pg)
 
 
 @register(
@@ -422,9 +412,6 @@ class RRT:
     stochastic=True,
     budget_fields=("iterations",),
 )
-class RRTStar:
-    def __init__(self, config: RRTStarConfig | None = None):
-        self.config = config or RRTStarConfig()
-
-    def plan(self, gm: GridMap, start=None, goal=None) -> PlanResult:
-        return _plan(self.name, self.config, True, gm, start, goal)
+class RRTStar(GridPlanner):
+    def search(self, pg: PlanningGrid, t0: float) -> Search:
+        return _search(self.config, True, pg)

@@ -57,20 +57,16 @@ evaluated waypoint.
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
 
+from .base import GridPlanner, Search
 from .geometry import grid_crossings, los_exact, polyline_cells
-from .grid import GridMap
 from .params import ParamError, param
-from .planning_grid import planning_grid
+from .planning_grid import PlanningGrid
 from .registry import register
-from .result import PlanResult
-from .stochastic_common import stochastic_result
-from .warmup import ensure_for
 
 REGISTERS_PLANNERS = True  # planners.registry imports this module to find its planners
 
@@ -329,10 +325,7 @@ def warm_up() -> None:
         sparrow_search(b, (0, 0), (2, 2), ISSAConfig(population=4, iterations=2, waypoints=1), improved)
 
 
-def _plan(name: str, c: SSAConfig, improved: bool, gm: GridMap, start, goal) -> PlanResult:
-    ensure_for(name)
-    t0 = time.perf_counter()
-    pg = planning_grid(gm, start, goal)
+def _search(c: SSAConfig, improved: bool, pg: PlanningGrid) -> Search:
     blocked = np.ascontiguousarray(pg.blocked, dtype=np.bool_)
     wps, n_bad, ev = sparrow_search(blocked, pg.start, pg.goal, c, improved)
     found = n_bad == 0
@@ -346,10 +339,7 @@ def _plan(name: str, c: SSAConfig, improved: bool, gm: GridMap, start, goal) -> 
             pts.append(pts[0])
         path = np.array(pts)
         raw = polyline_cells(blocked, path)
-    elapsed = (time.perf_counter() - t0) * 1e3
-    return stochastic_result(
-        name, gm, pg, found, path, raw, ev.evals, ev.evals * (c.waypoints + 1), ev.mask, elapsed
-    )
+    return Search.sampled(found, path, raw, ev.evals, ev.evals * (c.waypoints + 1), ev.mask)
 
 
 @register(
@@ -359,13 +349,12 @@ def _plan(name: str, c: SSAConfig, improved: bool, gm: GridMap, start, goal) -> 
     stochastic=True,
     budget_fields=("population", "iterations"),
 )
-class SSA:
-    def __init__(self, config: SSAConfig | None = None):
-        self.config = config or SSAConfig()
-        _check(self.config)
+class SSA(GridPlanner):
+    def check(self, config: SSAConfig) -> None:
+        _check(config)
 
-    def plan(self, gm: GridMap, start=None, goal=None) -> PlanResult:
-        return _plan(self.name, self.config, False, gm, start, goal)
+    def search(self, pg: PlanningGrid, t0: float) -> Search:
+        return _search(self.config, False, pg)
 
 
 @register(
@@ -375,10 +364,9 @@ class SSA:
     stochastic=True,
     budget_fields=("population", "iterations"),
 )
-class ISSA:
-    def __init__(self, config: ISSAConfig | None = None):
-        self.config = config or ISSAConfig()
-        _check(self.config)
+class ISSA(GridPlanner):
+    def check(self, config: SSAConfig) -> None:
+        _check(config)
 
-    def plan(self, gm: GridMap, start=None, goal=None) -> PlanResult:
-        return _plan(self.name, self.config, True, gm, start, goal)
+    def search(self, pg: PlanningGrid, t0: float) -> Search:
+        return _search(self.config, True, pg)

@@ -8,8 +8,9 @@
 - The `raw_path` of the continuous planners (RRT, RRT*, SSA, ISSA) is `geometry.polyline_cells`, the cells a
   polyline passes through, as for the any-angle planners, so `crossings_along` can report the step cells a
   path drives over.
-- `stochastic_result`: a `PlanResult` with exactly the metrics of `astar.finish`; `cost` is the path length
-  (these planners know no repulsion or crossing costs: passable steps are free cells to them).
+- Their results come from `planners.base.Search.sampled`: the common metrics, `cost` = the path length (these
+  planners know no repulsion or crossing costs: passable steps are free cells to them), and status
+  `budget_exhausted` when they found no path.
 """
 
 from __future__ import annotations
@@ -17,12 +18,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .astar import finish
 from .geometry import los_exact, polyline_cells
-from .grid import GridMap
-from .metrics import path_length
-from .planning_grid import PlanningGrid
-from .result import PlanResult, PlanStatus
 
 #: The registry names of the stochastic planners (their `expanded` is not a count of distinct cells).
 STOCHASTIC_PLANNERS = ("rrt", "rrt-star", "aco", "aco-ga", "ssa", "issa")
@@ -71,30 +67,3 @@ def warm_up() -> None:
     pts = np.array([[0.0, 0.0], [0.0, 2.0], [2.0, 2.0]])
     polyline_ok(b, pts)
     polyline_cells(b, pts)
-
-
-def stochastic_result(
-    name: str,
-    gm: GridMap,
-    pg: PlanningGrid,
-    found: bool,
-    path: np.ndarray | None,
-    raw_path: np.ndarray | None,
-    expanded: int,
-    generated: int,
-    mask: np.ndarray | None,
-    elapsed_ms: float,
-) -> PlanResult:
-    """`astar.finish` for the stochastic planners: same metrics; cost = length; empty paths if not found.
-    Not found means the planner ran out of its budget (iterations or time): status BUDGET_EXHAUSTED."""
-    if not found or path is None or raw_path is None:
-        path = np.zeros((0, 2), np.float64)
-        raw_path = np.zeros((0, 2), np.int64)
-        found = False
-    path = np.asarray(path, dtype=np.float64)
-    raw_path = np.asarray(raw_path, dtype=np.int64)
-    cost = path_length(path) if found else float("nan")
-    status = PlanStatus.FOUND if found else PlanStatus.BUDGET_EXHAUSTED
-    return finish(
-        name, gm, pg, found, raw_path, path, cost, int(expanded), int(generated), mask, elapsed_ms, status
-    )

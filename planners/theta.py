@@ -28,21 +28,18 @@ Steps: impassable steps are obstacles (`planning_grid`); passable ones are free 
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from numba import njit
 
-from .astar import finish
+from .base import GridPlanner, Search
 from .geometry import los_exact, polyline_cells
-from .grid import GridMap
 from .open_list import new_open_list, pop, push
-from .planning_grid import planning_grid
+from .planning_grid import PlanningGrid
 from .registry import register
-from .result import PlanResult
 from .search_kernel import N8_DX, N8_DY
-from .warmup import ensure_for
 
 REGISTERS_PLANNERS = True  # planners.registry imports this module to find its planners
 
@@ -172,23 +169,18 @@ def warm_up() -> None:
         theta_path(np.zeros((2, 2), dtype=bool), (0, 0), (1, 1), lazy)
 
 
-def _plan(name: str, gm: GridMap, start, goal, lazy: bool) -> PlanResult:
-    ensure_for(name)
-    t0 = time.perf_counter()
-    pg = planning_grid(gm, start, goal)
-    found, path, cost, expanded, generated, closed = theta_path(pg.blocked, pg.start, pg.goal, lazy)
-    cells = polyline_cells(pg.blocked, path) if found else np.zeros((0, 2), np.int64)
-    elapsed = (time.perf_counter() - t0) * 1e3
-    return finish(name, gm, pg, found, cells, path, cost, expanded, generated, closed, elapsed)
+class _Theta(GridPlanner):
+    lazy: ClassVar[bool] = False
+
+    def search(self, pg: PlanningGrid, t0: float) -> Search:
+        found, path, cost, expanded, generated, closed = theta_path(pg.blocked, pg.start, pg.goal, self.lazy)
+        cells = polyline_cells(pg.blocked, path) if found else np.zeros((0, 2), np.int64)
+        return Search(found, cells, cost, expanded, generated, closed, path=path)
 
 
 @register("theta", ThetaConfig, "Theta* (Nash et al. 2007): any-angle A*, parent line of sight per neighbour")
-class ThetaStar:
-    def __init__(self, config: ThetaConfig | None = None):
-        self.config = config or ThetaConfig()
-
-    def plan(self, gm: GridMap, start=None, goal=None) -> PlanResult:
-        return _plan(self.name, gm, start, goal, lazy=False)
+class ThetaStar(_Theta):
+    lazy = False
 
 
 @register(
@@ -196,9 +188,5 @@ class ThetaStar:
     LazyThetaConfig,
     "Lazy Theta* (Nash, Koenig & Tovey 2010): line of sight checked on expansion",
 )
-class LazyThetaStar:
-    def __init__(self, config: LazyThetaConfig | None = None):
-        self.config = config or LazyThetaConfig()
-
-    def plan(self, gm: GridMap, start=None, goal=None) -> PlanResult:
-        return _plan(self.name, gm, start, goal, lazy=True)
+class LazyThetaStar(_Theta):
+    lazy = True

@@ -52,15 +52,13 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, objmode
 
-from .astar import finish
+from .base import GridPlanner, Search
 from .geometry import EPS, _piece_ok, _point_ok, polyline_cells
-from .grid import GridMap
 from .open_list import new_open_list, pop, push
 from .params import param
-from .planning_grid import planning_grid
+from .planning_grid import PlanningGrid
 from .registry import register
-from .result import PlanResult, PlanStatus
-from .warmup import ensure_for
+from .result import PlanStatus
 
 REGISTERS_PLANNERS = True  # planners.registry imports this module to find its planners
 
@@ -308,14 +306,8 @@ def visgraph_path(blocked: np.ndarray, start, goal, taut: bool = True, time_budg
 
 
 @register("visgraph", VisGraphConfig, "exact any-angle shortest path: A* over the corner visibility graph")
-class VisGraph:
-    def __init__(self, config: VisGraphConfig | None = None):
-        self.config = config or VisGraphConfig()
-
-    def plan(self, gm: GridMap, start=None, goal=None) -> PlanResult:
-        ensure_for(self.name)
-        t0 = time.perf_counter()
-        pg = planning_grid(gm, start, goal)
+class VisGraph(GridPlanner):
+    def search(self, pg: PlanningGrid, t0: float) -> Search:
         budget = self.config.time_budget_ms
         remaining = max(budget - (time.perf_counter() - t0) * 1e3, 1e-3) if budget > 0 else 0.0
         path, cost, expanded, generated, out_of_time = visgraph_path(
@@ -323,11 +315,17 @@ class VisGraph:
         )
         found = len(path) > 0
         cells = polyline_cells(pg.blocked, path) if found else np.zeros((0, 2), np.int64)
-        elapsed = (time.perf_counter() - t0) * 1e3
-        status = PlanStatus.BUDGET_EXHAUSTED if out_of_time else None
-        result = finish(
-            self.name, gm, pg, found, cells, path, cost, expanded, generated, None, elapsed, status
+        if not out_of_time:
+            return Search(found, cells, cost, expanded, generated, None, path=path)
+        # only then the key: otherwise the metrics are the ones every planner reports
+        return Search(
+            found,
+            cells,
+            cost,
+            expanded,
+            generated,
+            None,
+            path=path,
+            status=PlanStatus.BUDGET_EXHAUSTED,
+            extra_metrics={"budget_exhausted": True},
         )
-        if out_of_time:  # only then: the other metrics are the ones every planner reports
-            result.metrics["budget_exhausted"] = True
-        return result
