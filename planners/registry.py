@@ -78,7 +78,7 @@ class PlannerInfo:
 
 
 _REGISTRY: dict[str, PlannerInfo] = {}
-_discovered = False
+_discovered: list[str] | None = None  # the marked modules, once imported
 _lock = threading.RLock()
 
 
@@ -153,12 +153,12 @@ def discover() -> list[str]:
     """Import every module of the planners package that registers planners (once); their names, in order."""
     global _discovered
     with _lock:
-        mods = list(_marked_modules(_PACKAGE, f"{__package__}."))
-        if not _discovered:
+        if _discovered is None:
+            mods = list(_marked_modules(_PACKAGE, f"{__package__}."))
             for m in mods:
                 importlib.import_module(m)
-            _discovered = True
-        return mods
+            _discovered = mods
+        return list(_discovered)
 
 
 def planner_names(kind: str | None = "global") -> list[str]:

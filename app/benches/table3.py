@@ -4,8 +4,8 @@ Three parts, all generic over the planner registry (the only per-planner data is
 
 1. Table III on maps/map1.yaml: time and length of every registered planner, the paper's figures beside
    ours, the ratio of each length to `visgraph`'s (the exact Euclidean shortest path); stochastic planners
-   (registered ``stochastic=True``: a ``seed`` field, `planners.kinds`) over seeds 0..N-1 (``--seeds``, default 20) with
-   the mean, sample std, min–max of length and time and the success count.
+   (registered ``stochastic=True``, with a ``seed`` field: `planners.kinds`) over seeds 0..N-1 (``--seeds``,
+   default 20) with the mean, sample std, min–max of length and time and the success count.
 2. Every planner on every bundled map (maps/*.yaml).
 3. Every planner on a sample of MovingAI problems (``--problems`` per map, taken evenly across the .scen file).
 
@@ -324,9 +324,10 @@ class _Slot:
         self.proc = self.conn = None
 
 
-def run_tasks(plan: Plan, jobs: int, repeats: int, log: Any = sys.stderr) -> list[dict[str, Any]]:
+def run_tasks(plan: Plan, jobs: int, repeats: int, log: Any = None) -> list[dict[str, Any]]:
     """Run every task in `jobs` forked workers; one result dict per task (``found``/``length``/... or
     ``skipped``, ``timeout``, ``error`` with a reason)."""
+    log = sys.stderr if log is None else log  # at call time: a default bound at import outlives a capture
     _PROBLEMS.clear()
     _PROBLEMS.update(plan.problems)
     results: list[dict[str, Any] | None] = [None] * len(plan.tasks)
