@@ -1,118 +1,136 @@
-"""The planner interface and registry (after OMPL's and Nav2's planner plugins).
+"""The planner base: the frame every global planner shares, so that a planner writes only its search.
 
-A planner is a class with a `Config` dataclass (see `planners.params`) and a `plan` method. The registry
-lets the CLI, the benchmarks and the dashboard list and build planners without special cases:
+`GridPlanner.plan(gm, start, goal)`:
 
-    planner = make_planner("improved", {"adaptive": "false"})
-    result = planner.plan(grid_map)            # start/goal default to the map's own
+1. warms up once (`planners.warmup.ensure_for(name)`: numba compiles before the clock starts);
+2. builds the planning grid (`planning_grid.planning_grid`: a bad start or goal is its one-line `MapError`);
+3. calls the subclass's ``search(pg, t0)`` and times steps 2–3 (`metrics["time_ms"]`);
+4. builds the `PlanResult` (`build_result`): the common metrics of `planners.metrics`, the crossings along
+   the path and the `PlanStatus`.
+
+A subclass sets ``config_cls`` (its Config dataclass), may override ``check(config)`` (cross-field rules,
+run when the planner is built) and implements ``search``, which returns a `Search`. Stochastic planners
+return `Search.sampled(...)`: not found means their budget ran out (status ``budget_exhausted``), and their
+cost is the path length.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import time
 from dataclasses import dataclass, field
-from typing import Any, ClassVar, Protocol
+from typing import Any, ClassVar
 
 import numpy as np
 
 from .grid import GridMap
-from .params import ParamError, with_overrides
+from .metrics import path_length, path_metrics
+from .planning_grid import PlanningGrid, crossings_along, planning_grid
+from .result import PlanResult, PlanStatus
+from .warmup import ensure_for
+
+#: The path metrics of a result without a path (`planners.metrics`).
+NO_PATH_METRICS = ("length", "length_m", "turns", "turn_deg", "min_clearance", "min_clearance_m")
 
 
 @dataclass
-class Crossing:
-    """A step the path crosses: the cell, its height in metres and the crossing strategy (issue 4)."""
+class Search:
+    """What a planner's search found, in the planning grid's cells.
 
-    cell: tuple[int, int]
-    height: float
-    strategy: str
-
-
-@dataclass
-class PlanResult:
-    """What every planner returns.
-
-    - `found`: a path exists (a valid search that finds none is not an error).
-    - `path`: the final waypoints, float (x, y) in map coordinates, shape (k, 2).
-    - `raw_path`: the cell sequence before any smoothing, int (x, y), shape (m, 2).
-    - `metrics`: see `planners.metrics` for the one definition of each number.
-    - `expanded_mask`: optional bool [H, W], the cells taken off the open list (the search heatmap).
+    - `cells`: int (m, 2), the cell path (raw_path); `path`: float (k, 2), the final waypoints (default: the
+      cells' centres); `cost`: the search's own cost of the path (G(goal)).
+    - `expanded`, `generated`: the planner's counts (`planners.metrics`); `closed`: the heatmap mask or None.
+    - `status`: None = FOUND / NO_PATH from `found`; `extra_metrics`: planner-specific keys (e.g. visgraph's
+      ``budget_exhausted``).
     """
 
-    planner: str
     found: bool
-    path: np.ndarray
-    raw_path: np.ndarray
-    metrics: dict[str, Any]
-    expanded_mask: np.ndarray | None = None
-    crossings: list[Crossing] = field(default_factory=list)
-    cost: float = float("nan")
+    cells: np.ndarray
+    cost: float
+    expanded: int
+    generated: int
+    closed: np.ndarray | None = None
+    path: np.ndarray | None = None
+    status: PlanStatus | None = None
+    extra_metrics: dict[str, Any] = field(default_factory=dict)
 
-    def to_json(self) -> dict[str, Any]:
-        return {
-            "planner": self.planner,
-            "found": self.found,
-            "path": [[float(x), float(y)] for x, y in self.path],
-            "raw_path": [[int(x), int(y)] for x, y in self.raw_path],
-            "metrics": self.metrics,
-            "crossings": [
-                {"cell": list(c.cell), "height": c.height, "strategy": c.strategy} for c in self.crossings
-            ],
-        }
+    @classmethod
+    def sampled(
+        cls,
+        found: bool,
+        path: np.ndarray | None,
+        cells: np.ndarray | None,
+        expanded: int,
+        generated: int,
+        closed: np.ndarray | None,
+    ) -> Search:
+        """A stochastic planner's search: cost = length; empty paths and BUDGET_EXHAUSTED if not found."""
+        if not found or path is None or cells is None:
+            path = np.zeros((0, 2), np.float64)
+            cells = np.zeros((0, 2), np.int64)
+            found = False
+        path = np.asarray(path, dtype=np.float64)
+        cells = np.asarray(cells, dtype=np.int64)
+        return cls(
+            found=found,
+            cells=cells,
+            path=path,
+            cost=path_length(path) if found else float("nan"),
+            expanded=int(expanded),
+            generated=int(generated),
+            closed=closed,
+            status=PlanStatus.FOUND if found else PlanStatus.BUDGET_EXHAUSTED,
+        )
 
 
-class Planner(Protocol):
+def build_result(name: str, gm: GridMap, pg: PlanningGrid, s: Search, elapsed_ms: float) -> PlanResult:
+    """Assemble a PlanResult with the metrics of `planners.metrics`."""
+    path = s.cells.astype(float) if s.path is None else s.path
+    metrics: dict[str, Any] = {
+        "expanded": s.expanded,
+        "generated": s.generated,
+        "time_ms": elapsed_ms,
+        "cost": s.cost if s.found else None,
+    }
+    if s.found:
+        metrics.update(path_metrics(path, pg.blocked, gm.resolution))
+    else:
+        metrics.update(dict.fromkeys(NO_PATH_METRICS))
+    metrics.update(s.extra_metrics)
+    return PlanResult(
+        planner=name,
+        found=s.found,
+        path=path,
+        raw_path=s.cells,
+        metrics=metrics,
+        expanded_mask=s.closed,
+        crossings=crossings_along(gm, pg, s.cells) if s.found else [],
+        cost=s.cost,
+        status=s.status,
+    )
+
+
+class GridPlanner:
+    """Base class of the global planners (see the module docstring). ``name`` is set by `register`."""
+
     name: ClassVar[str]
-    config: Any
+    config_cls: ClassVar[type]
 
-    def plan(
-        self, gm: GridMap, start: tuple[int, int] | None = None, goal: tuple[int, int] | None = None
-    ) -> PlanResult: ...
+    def __init__(self, config: Any | None = None):
+        self.config = config if config is not None else self.config_cls()
+        self.check(self.config)
 
+    def check(self, config: Any) -> None:
+        """Cross-field rules of the config (a `ParamError` naming the field); none by default."""
 
-@dataclass(frozen=True)
-class PlannerInfo:
-    name: str
-    factory: Callable[[Any], Planner]
-    config_cls: type
-    summary: str
+    def search(self, pg: PlanningGrid, t0: float) -> Search:
+        """The planner's own work on the planning grid; `t0` is the `time.perf_counter()` of the plan's
+        start (for a planner with a wall-time budget)."""
+        raise NotImplementedError
 
-
-_REGISTRY: dict[str, PlannerInfo] = {}
-
-
-def register(name: str, config_cls: type, summary: str) -> Callable[[type], type]:
-    """Class decorator: register a planner under `name` with its config dataclass."""
-
-    def deco(cls: type) -> type:
-        cls.name = name
-        _REGISTRY[name] = PlannerInfo(name=name, factory=cls, config_cls=config_cls, summary=summary)
-        return cls
-
-    return deco
-
-
-def _ensure_loaded() -> None:
-    # Importing the modules registers their planners.
-    from . import aco, astar, improved, jps, rrt, ssa, theta, visgraph  # noqa: F401
-
-
-def planner_names() -> list[str]:
-    _ensure_loaded()
-    return list(_REGISTRY)
-
-
-def planner_info(name: str) -> PlannerInfo:
-    _ensure_loaded()
-    if name not in _REGISTRY:
-        raise ParamError("planner", f"unknown planner {name!r}; known: {', '.join(_REGISTRY)}")
-    return _REGISTRY[name]
-
-
-def make_planner(name: str, overrides: dict[str, Any] | None = None, config: Any | None = None) -> Planner:
-    """Build a registered planner; `overrides` are ``key=value`` settings validated against its Config."""
-    info = planner_info(name)
-    cfg = config if config is not None else info.config_cls()
-    if overrides:
-        cfg = with_overrides(cfg, overrides)
-    return info.factory(cfg)
+    def plan(self, gm: GridMap, start=None, goal=None) -> PlanResult:
+        ensure_for(self.name)
+        t0 = time.perf_counter()
+        pg = planning_grid(gm, start, goal)
+        s = self.search(pg, t0)
+        elapsed = (time.perf_counter() - t0) * 1e3
+        return build_result(self.name, gm, pg, s, elapsed)

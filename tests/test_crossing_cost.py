@@ -191,8 +191,8 @@ def test_plan_cli_sets_the_crossing_cost_group():
 
 def test_the_dashboard_parameters_tab_sets_the_crossing_cost_group():
     from planners import io
-    from planners.base import make_planner
     from planners.crossing.cost import cost_config, use_cost_config
+    from planners.registry import make_planner
     from tests.test_dashboard_server import create_dashboard, free_port, wait_drawn
 
     gm = io.load_map(JUNCTION)

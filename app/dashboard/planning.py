@@ -15,10 +15,11 @@ import traceback
 from dataclasses import dataclass, field
 from typing import Any
 
-from planners.base import PlanResult, make_planner
 from planners.crossing.cost import COST_GROUP, cost_config, use_cost_config
 from planners.grid import GridMap, MapError
 from planners.params import ParamError
+from planners.registry import make_planner
+from planners.result import PlanResult
 
 from .text import html_text
 from .worker import LatestWorker  # noqa: F401  (re-exported: the plan workers are LatestWorkers)

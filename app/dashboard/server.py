@@ -22,8 +22,8 @@ from typing import Any
 
 import viser
 
-from planners.base import planner_names
 from planners.grid import GridMap
+from planners.registry import planner_names
 from planners.warmup import JOBS, Job, Preparation
 
 from .context import PanelContext

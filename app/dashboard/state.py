@@ -33,11 +33,11 @@ import yaml
 # without an explicit confirmation. Looked up here at call time, so a test can point them elsewhere.
 from app.paths import MAPS_DIR, MOVINGAI_DIR
 from planners import io, safe_yaml
-from planners.base import make_planner, planner_info, planner_names
 from planners.grid import Cell, DynamicObstacle, GridMap, MapError, random_map
 from planners.io import remove_stale_temps, write_atomic
 from planners.limits import LIMITS
 from planners.params import ParamError, as_dict, param, with_overrides
+from planners.registry import make_planner, planner_info, planner_names
 from planners.text import short_repr
 
 #: The largest side of a generated random map (an uploaded or loaded map may be larger).

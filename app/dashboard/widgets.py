@@ -13,10 +13,10 @@ from typing import Any
 
 import viser
 
-from planners.base import planner_info, planner_names
 from planners.crossing.cost import COST_GROUP, CrossingCostConfig
 from planners.dwa.config import DWAConfig, RobotLimits, SimConfig
 from planners.params import specs
+from planners.registry import planner_info, planner_names
 
 from .state import AppState
 from .ui import guard, notify, num_text
