@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import dataclasses
 import threading
-import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,6 +18,7 @@ from planners import registry
 from planners.grid import Cell, GridMap
 from planners.registry import make_planner
 
+from .support import wait_until as wait_for
 from .test_dashboard_server import free_port, wait_drawn
 
 GATE = threading.Event()
@@ -40,15 +40,6 @@ class Gated:
         CALLS.append(1)
         assert GATE.wait(60), "the test never opened the gate"
         return dataclasses.replace(make_planner("dijkstra").plan(gm, start, goal), planner="gated")
-
-
-def wait_for(cond, timeout=60.0, what=""):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if cond():
-            return
-        time.sleep(0.01)
-    raise AssertionError(f"timed out waiting for {what}")
 
 
 @pytest.fixture(scope="module")

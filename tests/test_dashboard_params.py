@@ -3,9 +3,6 @@ dashboard refuses an invalid improved-A* combination at once, says which field, 
 
 from __future__ import annotations
 
-import socket
-import time
-
 import numpy as np
 import pytest
 import viser._messages as vm
@@ -18,11 +15,7 @@ from planners.grid import GridMap
 from planners.improved import ImprovedAStar, ImprovedConfig
 from planners.params import ParamError
 
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+from .support import free_port, wait_until
 
 
 def small_map() -> GridMap:
@@ -83,15 +76,6 @@ def live():
         client.close()
         dash.close()
         server.stop()
-
-
-def wait_until(cond, timeout=30.0, what="condition"):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if cond():
-            return
-        time.sleep(0.01)
-    raise AssertionError(f"timed out waiting for {what}")
 
 
 def test_the_dashboard_refuses_an_invalid_improved_setting_typed_in_its_widget(live):

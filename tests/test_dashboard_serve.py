@@ -17,6 +17,8 @@ from pathlib import Path
 
 import pytest
 
+from .support import free_port
+
 REPO = Path(__file__).resolve().parents[1]
 
 
@@ -30,12 +32,6 @@ def trenchnav() -> list[str]:
 def _env(tmp_path: Path) -> dict[str, str]:
     """The environment of a served command: its default workspace folder under tmp_path, not in $HOME."""
     return {**os.environ, "XDG_DATA_HOME": str(tmp_path / "data")}
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def test_a_taken_port_is_an_error_not_a_silent_move(tmp_path):

@@ -3,7 +3,6 @@ a batched-mesh click without an instance index), re-planning on edits and droppi
 
 from __future__ import annotations
 
-import socket
 import threading
 import time
 from dataclasses import dataclass
@@ -16,11 +15,7 @@ from app.dashboard.planning import PlanOutcome
 from app.dashboard.server import create_dashboard
 from planners.grid import Cell, GridMap
 
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+from .support import free_port
 
 
 @dataclass

@@ -3,7 +3,6 @@ cell, and an edit re-sends only the tile it changed."""
 
 from __future__ import annotations
 
-import socket
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -16,11 +15,7 @@ from app.dashboard.state import TOOL_LABELS, DashboardConfig, Tool
 from app.dashboard.wsclient import ViserWsClient
 from planners.grid import Cell, empty_map, random_map
 
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+from .support import free_port
 
 
 @dataclass

@@ -3,9 +3,6 @@ arrive, and an upload belongs to the tab that sends it (issue 11, items 5 and 7)
 
 from __future__ import annotations
 
-import socket
-import time
-
 import pytest
 
 from app.dashboard.server import create_dashboard
@@ -13,20 +10,8 @@ from app.dashboard.state import DashboardConfig, serialize_map
 from app.dashboard.wsclient import PART_SIZE, ViserWsClient
 from planners.grid import empty_map
 
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def until(pred, timeout=20.0, what="condition"):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if pred():
-            return
-        time.sleep(0.02)
-    raise AssertionError(f"timed out waiting for {what}")
+from .support import free_port
+from .support import wait_until as until
 
 
 @pytest.fixture

@@ -5,7 +5,6 @@ the jobs their planners need are done, and the planning time excludes the wait."
 from __future__ import annotations
 
 import re
-import socket
 import threading
 import time
 
@@ -17,22 +16,9 @@ from app.dashboard.text import md_name
 from planners import warmup
 from planners.grid import GridMap
 
+from .support import free_port, wait_until
+
 HOLD_S = 2.0  # how long the fake compile is held (at least)
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def wait_until(cond, timeout=60.0, what="condition"):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if cond():
-            return
-        time.sleep(0.01)
-    raise AssertionError(f"timed out waiting for {what}")
 
 
 def jps_delivered(dash) -> bool:

@@ -9,7 +9,6 @@ file-system assertions compare full listings (names, sizes, modes, mtimes) of ev
 from __future__ import annotations
 
 import os
-import socket
 import stat
 import tempfile
 import time
@@ -30,11 +29,7 @@ from app.dashboard.state import (
 from planners import io
 from planners.grid import Cell, GridMap, empty_map
 
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+from .support import free_port
 
 
 def small_map(name: str = "ws-test") -> GridMap:

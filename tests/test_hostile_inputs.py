@@ -7,7 +7,6 @@ site map), the ROS image kept inside the archive, YAML 1.2 floats, the .scen fal
 from __future__ import annotations
 
 import json
-import socket
 import subprocess
 import sys
 import tempfile
@@ -29,6 +28,7 @@ from planners.limits import LIMITS
 from planners.registry import make_planner
 
 from . import hostile_inputs as H
+from .support import free_port
 
 ROOT = Path(__file__).resolve().parents[1]
 MAX_LINE = 400  # a refusal is one line of at most this many characters (source + field + short echo)
@@ -262,10 +262,6 @@ def test_visgraph_budget_does_not_change_a_result_within_it():
 
 
 # ------------------------------------------------------------------------------------------ the server
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def test_the_server_keeps_answering_while_hostile_uploads_are_refused():

@@ -39,6 +39,8 @@ from app.dashboard.server import create_dashboard
 from app.dashboard.text import NAME_DISPLAY_CHARS, clip_name, html_text, md_text, plain_text
 from planners.grid import Cell, GridMap
 
+from .support import free_port, wait_until
+
 REPO = Path(__file__).resolve().parents[1]
 SUBPROTOCOL = f"viser-v{viser.__version__}"
 
@@ -63,12 +65,6 @@ HOSTILE = [
 #: The tags and attributes that the dashboard's own markdown and HTML templates produce.
 ALLOWED_TAGS = {"p", "strong", "em", "span", "ul", "li", "code", "table", "thead", "tbody", "tr", "th", "td"}
 ALLOWED_ATTRS = {"style", "id"}
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 # ------------------------------------------------------------------------------------------ oracles
@@ -157,15 +153,6 @@ def small_map(name: str) -> GridMap:
     cells = np.zeros((14, 14), dtype=np.uint8)
     cells[3:11, 7] = Cell.OBSTACLE
     return GridMap(cells=cells, resolution=1.0, start=(1, 1), goal=(12, 12), name=name)
-
-
-def wait_until(pred, timeout=90.0, what="condition"):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if pred():
-            return
-        time.sleep(0.02)
-    raise AssertionError(f"timed out waiting for {what}")
 
 
 def wait_drawn(d) -> None:
