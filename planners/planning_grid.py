@@ -1,20 +1,28 @@
-"""What a global planner sees of a `GridMap`.
+"""What a global planner sees of a `GridMap`: the cost layers of `planners.costmap`, composed in order.
 
-- Known obstacles are blocked; unknown static obstacles are *not* (the global planner does not know them).
-- Step cells: with the crossing model (issue 4), steps higher than h_max are blocked and the others are
-  traversable at a crossing cost (the chosen sequence's duration turned into an equivalent length, see
-  `planners.crossing.cost`), paid on entering the cell. Without a crossing model every step is blocked.
-- Start and goal are checked here, so every planner reports the same one-line errors.
+- Known obstacles are blocked (`ObstacleLayer`); unknown static obstacles are *not* (`UnknownLayer`: the
+  global planner does not know them).
+- Step cells (`StepCrossingLayer`): with the crossing model (issue 4), steps higher than h_max are blocked and
+  the others are traversable at a crossing cost (the chosen sequence's duration turned into an equivalent
+  length, see `planners.crossing.cost`), paid on entering the cell. Without a crossing model every step is
+  blocked.
+- Start and goal are checked here, after the layers, so every planner reports the same one-line errors.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .costmap import GridState, Layer, default_layers
 from .grid import Cell, GridMap, MapError
 from .result import Crossing
+
+if TYPE_CHECKING:
+    from .crossing.cost import CrossingCostConfig
 
 
 @dataclass
@@ -25,41 +33,21 @@ class PlanningGrid:
     passable_steps: np.ndarray  # bool [H, W]
     start: tuple[int, int]
     goal: tuple[int, int]
-
-
-def _crossing_costs(gm: GridMap) -> tuple[np.ndarray, np.ndarray] | None:
-    try:
-        from .crossing.cost import active_cost_config, step_cost_grid
-    except ImportError:
-        return None
-    return step_cost_grid(gm.heights, gm.steps(), gm.resolution, active_cost_config())
+    cost_config: CrossingCostConfig | None = None  # what the step layer priced with (None: no passable steps)
 
 
 def planning_grid(
-    gm: GridMap, start: tuple[int, int] | None = None, goal: tuple[int, int] | None = None
+    gm: GridMap,
+    start: tuple[int, int] | None = None,
+    goal: tuple[int, int] | None = None,
+    layers: Sequence[Layer] | None = None,
 ) -> PlanningGrid:
-    blocked = gm.known_obstacles()
-    enter = level = None
-    has_steps = int(gm.cells.max()) >= Cell.STEP  # one cheap pass; most maps have no steps
-    steps = gm.steps() if has_steps else None
-    passable = np.zeros(gm.cells.shape, dtype=bool)
-    if has_steps and steps.any():
-        costs = _crossing_costs(gm)
-        if costs is None:
-            blocked = blocked | steps
-        else:
-            from scipy.ndimage import label
-
-            impassable, step_extra = costs
-            blocked = blocked | impassable
-            passable = steps & ~impassable
-            enter = np.where(passable, step_extra, 0.0)
-            level = np.zeros(gm.cells.shape, dtype=np.int64)
-            # one region per connected step top of one height: climbing on costs once, driving along it
-            # costs its length only
-            for h in np.unique(gm.heights[passable]):
-                lab, _ = label(passable & (gm.heights == h))
-                level = np.where(lab > 0, lab + level.max(), level)
+    """The planning grid of `gm` built by `layers` (default: `planners.costmap.default_layers()`), in order;
+    a start or goal outside the map, blocked or on an unknown cell is a one-line `MapError`."""
+    state = GridState.empty(gm)
+    for layer in default_layers() if layers is None else layers:
+        layer.apply(gm, state)
+    blocked = state.blocked
     s = tuple(int(v) for v in (start if start is not None else gm.start))
     g = tuple(int(v) for v in (goal if goal is not None else gm.goal))
     for field, (x, y) in (("start", s), ("goal", g)):
@@ -70,7 +58,15 @@ def planning_grid(
         if blocked[y, x] or gm.cells[y, x] == Cell.UNKNOWN:
             what = "an unknown static obstacle" if gm.cells[y, x] == Cell.UNKNOWN else "an obstacle"
             raise MapError(f"({x}, {y}) is on {what}", source=gm.name, field=field)
-    return PlanningGrid(blocked=blocked, level=level, enter=enter, passable_steps=passable, start=s, goal=g)
+    return PlanningGrid(
+        blocked=blocked,
+        level=state.level,
+        enter=state.enter,
+        passable_steps=state.passable_steps,
+        start=s,
+        goal=g,
+        cost_config=state.cost_config,
+    )
 
 
 def crossings_along(gm: GridMap, pg: PlanningGrid, cells: np.ndarray) -> list[Crossing]:
@@ -80,7 +76,7 @@ def crossings_along(gm: GridMap, pg: PlanningGrid, cells: np.ndarray) -> list[Cr
         return []
     from .crossing.cost import active_cost_config, strategy_for
 
-    cfg = active_cost_config()
+    cfg = pg.cost_config or active_cost_config()
     out = []
     prev = 0
     for x, y in cells:
