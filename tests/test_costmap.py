@@ -75,8 +75,11 @@ def assert_identical(new: PlanningGrid, old: PlanningGrid) -> None:
 def mixed_map(seed: int, w: int = 40, h: int = 30) -> GridMap:
     """Seeded: free, known and unknown obstacles, and steps of a few heights (one above h_max = 0.30 m)."""
     rng = np.random.default_rng(seed)
-    cells = rng.choice(np.array([Cell.FREE, Cell.OBSTACLE, Cell.UNKNOWN, Cell.STEP], np.uint8), (h, w),
-                       p=[0.55, 0.15, 0.1, 0.2])
+    cells = rng.choice(
+        np.array([Cell.FREE, Cell.OBSTACLE, Cell.UNKNOWN, Cell.STEP], np.uint8),
+        (h, w),
+        p=[0.55, 0.15, 0.1, 0.2],
+    )
     heights = np.where(cells == Cell.STEP, rng.choice([0.05, 0.12, 0.2, 0.35], (h, w)), 0.0)
     cells[:2, :2] = Cell.FREE
     cells[-2:, -2:] = Cell.FREE
