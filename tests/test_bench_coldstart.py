@@ -3,7 +3,11 @@ Origin); this keeps that path working. No timing is asserted: only the order of 
 
 from __future__ import annotations
 
+import pytest
+
 from app.benches.coldstart import dashboard_once
+
+pytestmark = pytest.mark.integration  # starts a real server or subprocess (see tests/conftest.py)
 
 
 def test_the_bench_connects_to_a_served_dashboard_and_sees_the_map_before_the_paths():

@@ -12,6 +12,8 @@ import pytest
 
 from .movingai_data import movingai_dir
 
+pytestmark = pytest.mark.integration  # starts a real server or subprocess (see tests/conftest.py)
+
 ROOT = Path(__file__).resolve().parents[1]
 EXE = Path(sys.executable).parent / "trenchnav"
 

@@ -18,6 +18,8 @@ from planners.crossing.cost import CrossingCostConfig, crossing_duration, step_c
 from planners.crossing.simulator import plan_crossing
 from planners.params import ParamError, specs, with_overrides
 
+pytestmark = pytest.mark.integration  # starts a real server or subprocess (see tests/conftest.py)
+
 
 def _grid():
     heights = np.zeros((4, 5))

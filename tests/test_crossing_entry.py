@@ -18,6 +18,8 @@ import pytest
 from app.dashboard.crossing_view import CrossRequest, run_crossing
 from planners.crossing import plan_crossing
 
+pytestmark = pytest.mark.integration  # starts a real server or subprocess (see tests/conftest.py)
+
 ROOT = Path(__file__).resolve().parents[1]
 HEIGHTS = (0.10, 0.20, 0.30, 0.32)
 CLI_STRATEGY = {"auto": "auto", "strategy-1": "1", "strategy-2": "2"}

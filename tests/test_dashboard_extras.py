@@ -21,6 +21,8 @@ from planners.registry import make_planner
 from .support import wait_until as wait_for
 from .test_dashboard_server import free_port, wait_drawn
 
+pytestmark = pytest.mark.integration  # starts a real server or subprocess (see tests/conftest.py)
+
 GATE = threading.Event()
 CALLS: list[int] = []
 

@@ -17,6 +17,8 @@ from planners.params import ParamError
 
 from .support import free_port, wait_until
 
+pytestmark = pytest.mark.integration  # starts a real server or subprocess (see tests/conftest.py)
+
 
 def small_map() -> GridMap:
     cells = np.zeros((10, 10), dtype=np.uint8)

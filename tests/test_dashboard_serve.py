@@ -19,6 +19,8 @@ import pytest
 
 from .support import free_port
 
+pytestmark = pytest.mark.integration  # starts a real server or subprocess (see tests/conftest.py)
+
 REPO = Path(__file__).resolve().parents[1]
 
 

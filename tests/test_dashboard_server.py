@@ -17,6 +17,8 @@ from planners.grid import Cell, GridMap
 
 from .support import free_port
 
+pytestmark = pytest.mark.integration  # starts a real server or subprocess (see tests/conftest.py)
+
 
 @dataclass
 class FakeCamera:

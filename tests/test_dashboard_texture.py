@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import pytest
 
 from app.dashboard import geometry as geo
 from app.dashboard.server import create_dashboard
@@ -16,6 +17,8 @@ from app.dashboard.wsclient import ViserWsClient
 from planners.grid import Cell, empty_map, random_map
 
 from .support import free_port
+
+pytestmark = pytest.mark.integration  # starts a real server or subprocess (see tests/conftest.py)
 
 
 @dataclass

@@ -13,6 +13,8 @@ from planners.grid import empty_map
 from .support import free_port
 from .support import wait_until as until
 
+pytestmark = pytest.mark.integration  # starts a real server or subprocess (see tests/conftest.py)
+
 
 @pytest.fixture
 def live():

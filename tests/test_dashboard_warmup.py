@@ -18,6 +18,8 @@ from planners.grid import GridMap
 
 from .support import free_port, wait_until
 
+pytestmark = pytest.mark.integration  # starts a real server or subprocess (see tests/conftest.py)
+
 HOLD_S = 2.0  # how long the fake compile is held (at least)
 
 

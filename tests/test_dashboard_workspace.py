@@ -31,6 +31,8 @@ from planners.grid import Cell, GridMap, empty_map
 
 from .support import free_port
 
+pytestmark = pytest.mark.integration  # starts a real server or subprocess (see tests/conftest.py)
+
 
 def small_map(name: str = "ws-test") -> GridMap:
     gm = empty_map(8, 6, start=(0, 0), goal=(7, 5), resolution=0.5, name=name)

@@ -30,6 +30,8 @@ from planners.registry import make_planner
 from . import hostile_inputs as H
 from .support import free_port
 
+pytestmark = pytest.mark.integration  # starts a real server or subprocess (see tests/conftest.py)
+
 ROOT = Path(__file__).resolve().parents[1]
 MAX_LINE = 400  # a refusal is one line of at most this many characters (source + field + short echo)
 

@@ -11,6 +11,8 @@ import pytest
 
 from app import paths
 
+pytestmark = pytest.mark.integration  # starts a real server or subprocess (see tests/conftest.py)
+
 ROOT = Path(__file__).resolve().parents[1]
 
 

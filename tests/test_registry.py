@@ -17,6 +17,8 @@ from planners.dwa.planner import LOCAL_PLANNERS, DWAPlanner, make_local_planner
 from planners.params import ParamError, param, specs
 from planners.registry import make_planner, planner_info, planner_names
 
+pytestmark = pytest.mark.integration  # starts a real server or subprocess (see tests/conftest.py)
+
 ROOT = Path(__file__).resolve().parents[1]
 PLANNERS = ROOT / "planners"
 

@@ -12,6 +12,10 @@ import re
 import subprocess
 from pathlib import Path
 
+import pytest
+
+pytestmark = pytest.mark.integration  # starts a real server or subprocess (see tests/conftest.py)
+
 ROOT = Path(__file__).resolve().parents[1]
 SELF = Path(__file__).resolve()
 

@@ -26,6 +26,8 @@ from planners.crossing.urdf import (
 )
 from planners.params import ParamError
 
+pytestmark = pytest.mark.integration  # starts a real server or subprocess (see tests/conftest.py)
+
 ROOT = Path(__file__).resolve().parents[1]
 URDF_PATH = ROOT / "assets" / "trenchnav_robot.urdf"
 

@@ -41,6 +41,8 @@ from planners.grid import Cell, GridMap
 
 from .support import free_port, wait_until
 
+pytestmark = pytest.mark.integration  # starts a real server or subprocess (see tests/conftest.py)
+
 REPO = Path(__file__).resolve().parents[1]
 SUBPROTOCOL = f"viser-v{viser.__version__}"
 

@@ -31,6 +31,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
+pytestmark = pytest.mark.integration  # starts a real server or subprocess (see tests/conftest.py)
+
 ROOT = Path(__file__).resolve().parents[1]
 MOVINGAI_TEST = "tests/test_movingai_oracle.py::test_astar_octile_nocut_matches_scen_optimum[den201d]"
 

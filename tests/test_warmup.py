@@ -16,6 +16,8 @@ from planners.io import load_map
 from planners.kinds import small_budget
 from planners.registry import make_planner, planner_names
 
+pytestmark = pytest.mark.integration  # starts a real server or subprocess (see tests/conftest.py)
+
 MAP1 = Path(__file__).resolve().parents[1] / "maps" / "map1.yaml"
 
 

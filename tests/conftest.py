@@ -1,0 +1,33 @@
+"""Every test is of exactly one kind, so that `pytest -m unit|integration|browser` runs one kind:
+
+- `browser`: everything under tests/browser/ (a real Chromium against a real dashboard), marked here;
+- `integration`: a module that starts a real server (tests/support.py `free_port`, `create_dashboard`) or a
+  subprocess (`subprocess`, `sys.executable`) declares `pytestmark = pytest.mark.integration` at its top
+  (tests/test_markers.py checks that none is forgotten);
+- `unit`: everything else, marked here.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+KINDS = ("unit", "integration", "browser")
+BROWSER_DIR = Path(__file__).resolve().parent / "browser"
+
+
+def kinds_of(item: pytest.Item) -> list[str]:
+    return [k for k in KINDS if item.get_closest_marker(k) is not None]
+
+
+@pytest.hookimpl(tryfirst=True)  # before `-m` deselects on these markers
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    for item in items:
+        if BROWSER_DIR in Path(item.path).resolve().parents:
+            item.add_marker(pytest.mark.browser)
+        elif not kinds_of(item):
+            item.add_marker(pytest.mark.unit)
+        found = kinds_of(item)
+        if len(found) != 1:
+            raise pytest.UsageError(f"{item.nodeid}: a test needs exactly one of {KINDS}, it has {found}")
