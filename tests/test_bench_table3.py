@@ -209,7 +209,7 @@ def test_table3_rejects_an_unknown_planner(capsys):
 
 
 def test_summary_of_runs_keeps_every_reason_and_rates_only_valid_paths():
-    from app.benches.table3 import summarise
+    from app.benches.table3.stats import summarise
 
     def run(length, valid, t):
         return {"found": True, "valid": valid, "length": length, "time_s": t, "calls": 1, "own_time_ms": 1.0,
