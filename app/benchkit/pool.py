@@ -64,6 +64,7 @@ class Worker:
             try:
                 return self.conn.recv()
             except EOFError:
+                self.proc.join(timeout=5)  # the exit code is known once the process is reaped
                 code = self.proc.exitcode
                 self._kill()
                 return {"error": f"the worker process died (exit code {code})"}
