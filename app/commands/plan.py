@@ -7,6 +7,7 @@ import json
 import math
 import sys
 
+from planners.param_route import apply_overrides, split_assignments
 from planners.params import ParamError, parse_assignments
 from planners.registry import make_planner, planner_info, planner_names
 
@@ -58,18 +59,18 @@ def _fmt(v) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from planners.crossing.cost import COST_GROUP, cost_config, use_cost_config
+    from planners.crossing.cost import COST_GROUP, CrossingCostConfig, use_cost_config
     from planners.io import load_map
 
-    planner_info(args.planner)  # unknown planner -> one-line error
-    overrides = parse_assignments(args.set)
-    prefix = f"{COST_GROUP}."
-    cost = cost_config({k[len(prefix) :]: v for k, v in overrides.items() if k.startswith(prefix)})
-    overrides = {k: v for k, v in overrides.items() if not k.startswith(prefix)}
+    info = planner_info(args.planner)  # unknown planner -> one-line error
+    # The one parameter route (planners/param_route.py): the same checks and words as the dashboard.
+    groups = {args.planner: info.default_config(), COST_GROUP: CrossingCostConfig}
+    cfgs = apply_overrides(groups, split_assignments(parse_assignments(args.set), groups, args.planner))
+    cost = cfgs[COST_GROUP]
     gm = load_map(args.map)
     start = parse_xy(args.start, "--start") if args.start else None
     goal = parse_xy(args.goal, "--goal") if args.goal else None
-    planner = make_planner(args.planner, overrides)
+    planner = make_planner(args.planner, config=cfgs[args.planner])
     with use_cost_config(cost):
         result = planner.plan(gm, start, goal)
     s = start or gm.start

@@ -11,7 +11,8 @@ import time
 from pathlib import Path
 
 from planners.grid import MapError, empty_map
-from planners.params import parse_assignments, with_overrides
+from planners.param_route import apply_overrides, split_assignments
+from planners.params import parse_assignments
 
 NAME = "serve"
 HELP = "Start the browser dashboard (viser) on the bundled default map and print its URL."
@@ -93,7 +94,10 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(
             f"--no-token: allowed only with a loopback --host (127.0.0.1, localhost, ::1), not {args.host}"
         )
-    config = with_overrides(DashboardConfig(), parse_assignments(args.sets))
+    groups = {"dashboard": DashboardConfig}
+    config = apply_overrides(groups, split_assignments(parse_assignments(args.sets), groups, "dashboard"))[
+        "dashboard"
+    ]
     path = args.map or default_map_path()
     if path is not None:
         gm = io.load_map(path)

@@ -36,8 +36,8 @@ from planners import io, safe_yaml
 from planners.grid import Cell, DynamicObstacle, GridMap, MapError, random_map
 from planners.io import remove_stale_temps, write_atomic
 from planners.limits import LIMITS
+from planners.param_route import apply_overrides
 from planners.params import ParamError, as_dict, param, with_overrides
-from planners.registry import make_planner, planner_info, planner_names
 from planners.text import short_repr
 
 #: The largest side of a generated random map (an uploaded or loaded map may be larger).
@@ -142,17 +142,6 @@ class Outcome:
     message: str = ""
     needs_confirm: bool = False
     changed: bool = False
-
-
-# ------------------------------------------------------------------------------------------ parameters
-def check_config(group: str, cfg: Any) -> Any:
-    """`cfg` (a group's config, built by `with_overrides`) with its cross-field rules checked at once, as the
-    algorithm itself checks them: a planner's config by building the planner (e.g. the improved A*'s
-    open_threshold <= sparse_threshold); the DWA, robot and simulation dataclasses check theirs when built.
-    Raises `ParamError` naming the field."""
-    if group in planner_names() and isinstance(cfg, planner_info(group).config_cls):
-        make_planner(group, config=cfg)
-    return cfg
 
 
 # ------------------------------------------------------------------------------------------ map files
@@ -800,16 +789,16 @@ class AppState:
 
     def set_param(self, group: str, key: str, value: Any) -> Outcome:
         """Set one parameter; an unknown key, a value out of range or NaN, or a value that breaks a rule between
-        fields (`check_config`) changes nothing."""
+        fields (`planners.param_route.apply_overrides`) changes nothing."""
         if group not in self.param_groups:
             return Outcome(False, f"{group}: unknown parameter group")
         with self._edit("params") as flag:
             cur = dict(self.overrides.get(group, {}))
             cur[key] = value
-            try:
-                cfg = check_config(group, with_overrides(self.param_groups[group](), cur))
+            try:  # the one parameter route (planners/param_route.py), as the CLI's --set
+                cfg = apply_overrides({group: self.param_groups[group]}, {group: cur})[group]
             except ParamError as e:
-                return Outcome(False, f"{group}.{e}")
+                return Outcome(False, str(e))
             new = getattr(cfg, key)
             default = getattr(self.param_groups[group](), key)
             if new == default:
@@ -855,9 +844,9 @@ class AppState:
             if not isinstance(vals, dict):
                 return Outcome(False, f"params: {g}: expected a mapping of key: value")
             try:
-                cfg = check_config(g, with_overrides(self.param_groups[g](), vals))
+                cfg = apply_overrides({g: self.param_groups[g]}, {g: vals})[g]
             except ParamError as e:
-                return Outcome(False, f"params: {g}.{e}")
+                return Outcome(False, f"params: {e}")
             default = as_dict(self.param_groups[g]())
             new[g] = {k: v for k, v in as_dict(cfg).items() if v != default[k]}
         with self._edit("params") as flag:

@@ -20,7 +20,8 @@ import math
 from dataclasses import dataclass, fields
 from typing import Any
 
-from ..params import ParamError, param, validate, with_overrides
+from ..param_route import apply_overrides
+from ..params import ParamError, param, validate
 
 PAPER = "paper, section 3.2"
 
@@ -308,13 +309,18 @@ def field_names(cls: type) -> set[str]:
     return {f.name for f in fields(cls)}
 
 
+#: The names of the three groups (as the dashboard and `planners.param_route` call them).
+_GROUPS = ("robot", "dwa", "sim")
+
+
 def split_overrides(
     overrides: dict[str, Any] | None,
     robot: RobotLimits | None = None,
     dwa: DWAConfig | None = None,
     sim: SimConfig | None = None,
 ) -> tuple[RobotLimits, DWAConfig, SimConfig]:
-    """Apply ``{key: value}`` settings to whichever group declares each key (unknown key -> ParamError)."""
+    """Apply ``{key: value}`` settings to whichever group declares each key (unknown key -> ParamError), on
+    the one parameter route (`planners.param_route.apply_overrides`)."""
     groups: list[Any] = [robot or RobotLimits(), dwa or DWAConfig(), sim or SimConfig()]
     parts: list[dict[str, Any]] = [{}, {}, {}]
     names = [field_names(type(g)) for g in groups]
@@ -326,5 +332,5 @@ def split_overrides(
         else:
             known = sorted(set().union(*names))
             raise ParamError(k, f"unknown parameter; known: {', '.join(known)}")
-    out = [with_overrides(g, p) if p else g for g, p in zip(groups, parts)]
-    return out[0], out[1], out[2]
+    out = apply_overrides(dict(zip(_GROUPS, groups)), dict(zip(_GROUPS, parts)), qualify=False)
+    return out["robot"], out["dwa"], out["sim"]
