@@ -18,6 +18,8 @@ from planners.improved import ImprovedAStar, ImprovedConfig
 from planners.param_route import apply_overrides, split_assignments
 from planners.params import ParamError
 
+pytestmark = pytest.mark.integration  # runs `trenchnav plan` in a subprocess (see tests/conftest.py)
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
