@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import threading
 import time
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -15,41 +14,9 @@ from app.dashboard.planning import PlanOutcome
 from app.dashboard.server import create_dashboard
 from planners.grid import Cell, GridMap
 
-from .support import free_port
+from .support import Click, Drag, FakeCamera, FakeClient, free_port
 
 pytestmark = pytest.mark.integration  # starts a real server or subprocess (see tests/conftest.py)
-
-
-@dataclass
-class FakeCamera:
-    position: tuple[float, float, float]
-
-
-@dataclass
-class FakeClient:
-    camera: FakeCamera
-    notes: list[str]
-    client_id: int = 0
-
-    def add_notification(self, title: str, body: str, **_: Any) -> None:
-        self.notes.append(body)
-
-
-@dataclass
-class Click:
-    ray_origin: tuple[float, float, float]
-    ray_direction: tuple[float, float, float]
-    instance_index: int | None
-    client: Any
-
-
-@dataclass
-class Drag:
-    phase: str
-    start_position: tuple[float, float, float]
-    end_position: tuple[float, float, float]
-    instance_index: int | None
-    client: Any
 
 
 def wait_drawn(dash, timeout=60.0):

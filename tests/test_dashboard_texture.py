@@ -4,8 +4,6 @@ cell, and an edit re-sends only the tile it changed."""
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import pytest
@@ -16,25 +14,9 @@ from app.dashboard.state import TOOL_LABELS, DashboardConfig, Tool
 from app.dashboard.wsclient import ViserWsClient
 from planners.grid import Cell, empty_map, random_map
 
-from .support import free_port
+from .support import Click, FakeClient, free_port
 
 pytestmark = pytest.mark.integration  # starts a real server or subprocess (see tests/conftest.py)
-
-
-@dataclass
-class Client:
-    notes: list[str]
-
-    def add_notification(self, title: str, body: str, **_: Any) -> None:
-        self.notes.append(body)
-
-
-@dataclass
-class Click:
-    ray_origin: tuple[float, float, float]
-    ray_direction: tuple[float, float, float]
-    instance_index: int | None
-    client: Any
 
 
 def test_a_2000_by_2000_site_map_serves_as_tiles_and_a_click_edits_the_cell_under_it():
@@ -54,7 +36,7 @@ def test_a_2000_by_2000_site_map_serves_as_tiles_and_a_click_edits_the_cell_unde
         assert (cover == 1).all()
         # a click straight down on cell (1234, 567)'s centre, as an image click (no instance index)
         dash.tool.value = TOOL_LABELS[Tool.OBSTACLE]
-        c = Client([])
+        c = FakeClient()
         ev = Click((1234 * 0.05 + 0.01, 567 * 0.05 - 0.01, 30.0), (0.0, 0.0, -1.0), None, c)
         dash._on_grid_click(ev)
         assert dash.state.gm.cells[567, 1234] == Cell.OBSTACLE and c.notes == []
