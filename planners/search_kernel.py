@@ -251,7 +251,7 @@ def _p_weight(sat, W, x, y, gx, gy, p_floor):
     return 1.0 - math.log(p), p
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _astar(
     state,  # uint8 [H*W] in/out: BLOCKED bits on entry; CLOSED / OPEN bits added by the search
     extra,  # float64 [H*W] (or empty: none): extra cost paid on entering a cell
@@ -280,6 +280,8 @@ def _astar(
     parent,  # int [H*W] out, valid where OPEN (no initialisation needed)
     gcost,  # float64 [H*W] out, valid where OPEN (no initialisation needed)
     pos,  # int32 [H*W] scratch: heap slot of each open cell (valid while OPEN and not CLOSED)
+    h,  # float64 heap buffer for H*W + 4 entries (`_heap_buffer`) scratch: the open list
+    hk,  # the same memory viewed as int64
 ):
     """The search itself (arguments above; semantics in the module docstring).
 
@@ -293,9 +295,6 @@ def _astar(
     while (1 << shift) < N:
         shift += 1
     cell_mask = (1 << shift) - 1
-    cap = np.int64(4096)
-    h = _heap_buffer(cap)
-    hk = h.view(np.int64)
     gx = goal % W
     gy = goal // W
     sx = start % W
@@ -410,13 +409,6 @@ def _astar(
                 if use_p_weight:
                     w, _ = _p_weight(sat, W, nx, ny, gx, gy, p_floor)
                 f = ng + w * _heuristic(heur, nx - gx, ny - gy)
-                if n + 4 >= cap:  # room for one more entry and the sentinels
-                    cap *= 2
-                    h2 = _heap_buffer(cap)
-                    for q in range(12 + 4 * n):  # a loop, not a slice assignment: that one compiles a
-                        h2[q] = h[q]  # shape-mismatch error message (1.7 s of numba's time, issue 16)
-                    h = h2
-                    hk = h2.view(np.int64)
                 key = (seq << shift) | nb
                 if (s & OPEN) == 0:
                     _sift_up(h, hk, pos, cell_mask, np.uint64(n), f, ng, key)
@@ -623,6 +615,9 @@ def run_search(
     # another specialisation of the whole kernel)
     s = int(start[1]) * W + int(start[0])
     g = int(goal[1]) * W + int(goal[0])
+    # the open list: room for every cell at once (decrease-key keeps at most one entry per cell), so it
+    # never grows, and allocated here rather than in the kernel (see `_astar`'s docstring)
+    h = _heap_buffer(H * W + 4)
     found, expanded, generated = _astar(
         state,
         ex,
@@ -645,6 +640,8 @@ def run_search(
         parent,
         gcost,
         pos,
+        h,
+        h.view(np.int64),
     )
     if found:
         nodes = trace_path(parent, g)
