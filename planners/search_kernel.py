@@ -280,8 +280,6 @@ def _astar(
     parent,  # int [H*W] out, valid where OPEN (no initialisation needed)
     gcost,  # float64 [H*W] out, valid where OPEN (no initialisation needed)
     pos,  # int32 [H*W] scratch: heap slot of each open cell (valid while OPEN and not CLOSED)
-    h,  # float64 heap buffer for H*W + 4 entries (`_heap_buffer`) scratch: the open list
-    hk,  # the same memory viewed as int64
 ):
     """The search itself (arguments above; semantics in the module docstring).
 
@@ -295,6 +293,13 @@ def _astar(
     while (1 << shift) < N:
         shift += 1
     cell_mask = (1 << shift) - 1
+    # the open list has room for every cell at once (decrease-key keeps at most one entry per cell) plus the
+    # 3 sentinel slots, so it never grows: a buffer that could be replaced (doubling from 4096 entries) made
+    # numba increment and decrement the reference counts of `h` and `hk`, atomic instructions, around every
+    # relaxation, a quarter of the time of an expansion (issue 16). The pages of the np.empty buffer are
+    # only touched as the heap reaches them, so the memory used is that of the largest heap, as before.
+    h = _heap_buffer(N + 4)
+    hk = h.view(np.int64)
     gx = goal % W
     gy = goal // W
     sx = start % W
@@ -615,9 +620,6 @@ def run_search(
     # another specialisation of the whole kernel)
     s = int(start[1]) * W + int(start[0])
     g = int(goal[1]) * W + int(goal[0])
-    # the open list: room for every cell at once (decrease-key keeps at most one entry per cell), so it
-    # never grows, and allocated here rather than in the kernel (see `_astar`'s docstring)
-    h = _heap_buffer(H * W + 4)
     found, expanded, generated = _astar(
         state,
         ex,
@@ -640,8 +642,6 @@ def run_search(
         parent,
         gcost,
         pos,
-        h,
-        h.view(np.int64),
     )
     if found:
         nodes = trace_path(parent, g)
