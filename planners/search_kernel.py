@@ -293,13 +293,15 @@ def _astar(
     while (1 << shift) < N:
         shift += 1
     cell_mask = (1 << shift) - 1
-    # the open list has room for every cell at once (decrease-key keeps at most one entry per cell) plus the
-    # 3 sentinel slots, so it never grows: a buffer that could be replaced (doubling from 4096 entries) made
-    # numba increment and decrement the reference counts of `h` and `hk`, atomic instructions, around every
-    # relaxation, a quarter of the time of an expansion (issue 16). The pages of the np.empty buffer are
-    # only touched as the heap reaches them, so the memory used is that of the largest heap, as before.
-    h = _heap_buffer(N + 4)
+    # The open list starts with room for 4096 entries and doubles. It grows only between expansions, in the
+    # outer loop, when the next expansion could fill it (it pushes at most `max_push` entries): reassigned
+    # inside the search loop, `h` and `hk` became loop-carried values whose reference counts numba
+    # incremented and decremented (atomic instructions) around every relaxation, a quarter of the time of
+    # an expansion (issue 16).
+    cap = np.int64(4096)
+    h = _heap_buffer(cap)
     hk = h.view(np.int64)
+    max_push = 8 + ring_dx.shape[0]
     gx = goal % W
     gy = goal // W
     sx = start % W
@@ -320,113 +322,126 @@ def _astar(
     found = False
     nring = ring_dx.shape[0]
     uW = np.uint64(W)
-    while n > 0:
-        _, g_node, key = _get(h, hk, _U0)
-        node = key & cell_mask
-        n -= 1
-        if n > 0:
-            _pop_fill(h, hk, pos, cell_mask, n)
-        unode = np.uint64(node)  # unsigned cell indices, as for heap slots: no wrap-around fix-ups
-        state[unode] |= CLOSED
-        expanded += 1
-        if node == goal:
-            found = True
-            break
-        x = np.int64(unode % uW)
-        y = np.int64(unode // uW)
-        interior = x > 0 and y > 0 and x < W - 1 and y < H - 1  # all 8 neighbours inside the grid
-        p_here = 1.0
-        if use_p_weight or adaptive:
-            _, p_here = _p_weight(sat, W, x, y, gx, gy, 0.0)
-        radius = 1
-        if adaptive:
-            if p_here < th3:
-                radius = 3
-            elif p_here < th2:
-                radius = 2
-        n_moves = 8
-        if radius > 1:
-            n_moves = 8 + nring
-        blocked_orth = 0  # bit k set: the orthogonal neighbour k (E, N, W, S) is blocked or outside
-        for k in range(n_moves):
-            if k < 8:
-                if k >= 4 and corner_nocut and (blocked_orth & N8_CORNER[k]) != 0:
-                    continue  # the diagonal would cut a blocked corner (or leave the grid)
-                dx = N8_DX[k]
-                dy = N8_DY[k]
-                nx = x + dx
-                ny = y + dy
-                if not interior and (nx < 0 or ny < 0 or nx >= W or ny >= H):
-                    if k < 4:
-                        blocked_orth |= 1 << k
-                    continue
-                nb = node + dy * W + dx
-                ub = np.uint64(nb)
-                s = state[ub]
-                if k < 4:
-                    step = 1.0
-                    if (s & BLOCKED) != 0:
-                        blocked_orth |= 1 << k
-                else:
-                    step = SQRT2
-                if (s & (BLOCKED | CLOSED)) != 0:
-                    continue
-            else:
-                m = k - 8
-                if ring_radius[m] > radius:
-                    continue
-                dx = ring_dx[m]
-                dy = ring_dy[m]
-                nx = x + dx
-                ny = y + dy
-                if nx < 0 or ny < 0 or nx >= W or ny >= H:
-                    continue
-                nb = ny * W + nx
-                ub = np.uint64(nb)
-                s = state[ub]
-                if (s & BLOCKED) != 0:
-                    continue
-                ok = True
-                for q in range(ring_ptr[m], ring_ptr[m + 1]):
-                    cx = x + ring_offx[q]
-                    cy = y + ring_offy[q]
-                    if cx < 0 or cy < 0 or cx >= W or cy >= H:
+    grow = True
+    while grow:  # the heap grows here, between expansions, never inside the search loop (see above)
+        grow = False
+        while n > 0:
+            if n + max_push + 4 > cap:  # this expansion could fill the heap: grow it first
+                grow = True
+                break
+            _, g_node, key = _get(h, hk, _U0)
+            node = key & cell_mask
+            n -= 1
+            if n > 0:
+                _pop_fill(h, hk, pos, cell_mask, n)
+            unode = np.uint64(node)  # unsigned cell indices, as for heap slots: no wrap-around fix-ups
+            state[unode] |= CLOSED
+            expanded += 1
+            if node == goal:
+                found = True
+                break
+            x = np.int64(unode % uW)
+            y = np.int64(unode // uW)
+            interior = x > 0 and y > 0 and x < W - 1 and y < H - 1  # all 8 neighbours inside the grid
+            p_here = 1.0
+            if use_p_weight or adaptive:
+                _, p_here = _p_weight(sat, W, x, y, gx, gy, 0.0)
+            radius = 1
+            if adaptive:
+                if p_here < th3:
+                    radius = 3
+                elif p_here < th2:
+                    radius = 2
+            n_moves = 8
+            if radius > 1:
+                n_moves = 8 + nring
+            blocked_orth = 0  # bit k set: the orthogonal neighbour k (E, N, W, S) is blocked or outside
+            for k in range(n_moves):
+                if k < 8:
+                    if k >= 4 and corner_nocut and (blocked_orth & N8_CORNER[k]) != 0:
+                        continue  # the diagonal would cut a blocked corner (or leave the grid)
+                    dx = N8_DX[k]
+                    dy = N8_DY[k]
+                    nx = x + dx
+                    ny = y + dy
+                    if not interior and (nx < 0 or ny < 0 or nx >= W or ny >= H):
+                        if k < 4:
+                            blocked_orth |= 1 << k
                         continue
-                    if jump_block[cy * W + cx] == 1:
-                        ok = False
-                        break
-                if not ok:
-                    continue
-                if (s & CLOSED) != 0:
-                    continue
-                step = ring_cost[m]
-            ng = g_node + step
-            if use_extra:
-                ng += extra[ub]
-            if use_levels and level[ub] != level[unode]:
-                ng += enter[ub]
-            g_old = gcost[ub] if (s & OPEN) != 0 else np.inf
-            if ng < g_old:
-                state[ub] = s | OPEN
-                gcost[ub] = ng
-                parent[ub] = node
-                w = 1.0
-                if use_p_weight:
-                    w, _ = _p_weight(sat, W, nx, ny, gx, gy, p_floor)
-                f = ng + w * _heuristic(heur, nx - gx, ny - gy)
-                key = (seq << shift) | nb
-                if (s & OPEN) == 0:
-                    _sift_up(h, hk, pos, cell_mask, np.uint64(n), f, ng, key)
-                    n += 1
-                else:  # already in the heap: replace its entry (as if pushed anew) and restore the order
-                    i = np.uint64(pos[ub])
-                    fi, gi, ki = _get(h, hk, i)
-                    if _before(f, ng, key, fi, gi, ki):
-                        _sift_up(h, hk, pos, cell_mask, i, f, ng, key)
-                    else:  # a G lower only by rounding: same F and G classes, later push, so it sinks
-                        _sift_down(h, hk, pos, cell_mask, i, n, f, ng, key)
-                seq += 1
-                generated += 1
+                    nb = node + dy * W + dx
+                    ub = np.uint64(nb)
+                    s = state[ub]
+                    if k < 4:
+                        step = 1.0
+                        if (s & BLOCKED) != 0:
+                            blocked_orth |= 1 << k
+                    else:
+                        step = SQRT2
+                    if (s & (BLOCKED | CLOSED)) != 0:
+                        continue
+                else:
+                    m = k - 8
+                    if ring_radius[m] > radius:
+                        continue
+                    dx = ring_dx[m]
+                    dy = ring_dy[m]
+                    nx = x + dx
+                    ny = y + dy
+                    if nx < 0 or ny < 0 or nx >= W or ny >= H:
+                        continue
+                    nb = ny * W + nx
+                    ub = np.uint64(nb)
+                    s = state[ub]
+                    if (s & BLOCKED) != 0:
+                        continue
+                    ok = True
+                    for q in range(ring_ptr[m], ring_ptr[m + 1]):
+                        cx = x + ring_offx[q]
+                        cy = y + ring_offy[q]
+                        if cx < 0 or cy < 0 or cx >= W or cy >= H:
+                            continue
+                        if jump_block[cy * W + cx] == 1:
+                            ok = False
+                            break
+                    if not ok:
+                        continue
+                    if (s & CLOSED) != 0:
+                        continue
+                    step = ring_cost[m]
+                ng = g_node + step
+                if use_extra:
+                    ng += extra[ub]
+                if use_levels and level[ub] != level[unode]:
+                    ng += enter[ub]
+                g_old = gcost[ub] if (s & OPEN) != 0 else np.inf
+                if ng < g_old:
+                    state[ub] = s | OPEN
+                    gcost[ub] = ng
+                    parent[ub] = node
+                    w = 1.0
+                    if use_p_weight:
+                        w, _ = _p_weight(sat, W, nx, ny, gx, gy, p_floor)
+                    f = ng + w * _heuristic(heur, nx - gx, ny - gy)
+                    key = (seq << shift) | nb
+                    if (s & OPEN) == 0:
+                        _sift_up(h, hk, pos, cell_mask, np.uint64(n), f, ng, key)
+                        n += 1
+                    else:  # already in the heap: replace its entry (as if pushed anew) and restore the order
+                        i = np.uint64(pos[ub])
+                        fi, gi, ki = _get(h, hk, i)
+                        if _before(f, ng, key, fi, gi, ki):
+                            _sift_up(h, hk, pos, cell_mask, i, f, ng, key)
+                        else:  # a G lower only by rounding: same F and G classes, later push, so it sinks
+                            _sift_down(h, hk, pos, cell_mask, i, n, f, ng, key)
+                    seq += 1
+                    generated += 1
+        if grow:
+            cap *= 2
+            h2 = _heap_buffer(cap)
+            for q in range(12 + 4 * n):  # a loop, not a slice assignment: that one compiles a
+                h2[q] = h[q]  # shape-mismatch error message (1.7 s of numba's time, issue 16)
+            h = h2
+            hk = h2.view(np.int64)
     return found, expanded, generated
 
 
