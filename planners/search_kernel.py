@@ -12,7 +12,11 @@ one 16-byte record (`run_search` passes strided views of it), so a relaxation to
 three (4-10 % faster per expansion in an interleaved A/B, issue 16); decrease-key instead of lazy
 duplicates (no stale entries to pop); Floyd's bottom-up pop with branch-free comparisons; 32-byte heap
 records aligned so a node's 4 children share two cache lines; unsigned indices in the hot loop (no
-wrap-around fix-ups); bounds checks only for nodes on the grid's border.
+wrap-around fix-ups); bounds checks only for nodes on the grid's border; the open list's buffer is
+replaced (when it grows) only between expansions, outside the search loop: replaced inside it, the buffer
+was a loop-carried value whose reference count numba incremented and decremented, with atomic
+instructions, around every relaxation (a quarter of the kernel's time, issue 16: 23-28 % less time per
+expansion without them).
 
 Compile-time notes (issue 16: the first view waits for this kernel on a cold cache): no slice assignment
 (numba compiles a shape-mismatch message, with `str` of the shapes, for each), no `np.sort`, no string
