@@ -15,7 +15,7 @@ records aligned so a node's 4 children share two cache lines; unsigned indices i
 wrap-around fix-ups); bounds checks only for nodes on the grid's border; the open list's buffer is
 replaced (when it grows) only between expansions, outside the search loop: replaced inside it, the buffer
 was a loop-carried value whose reference count numba incremented and decremented, with atomic
-instructions, around every relaxation (a quarter of the kernel's time, issue 16: 23-28 % less time per
+instructions, around every relaxation (a quarter of the kernel's time, issue 16: 23-30 % less time per
 expansion without them).
 
 Compile-time notes (issue 16: the first view waits for this kernel on a cold cache): no slice assignment

@@ -7,6 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from planners import search_kernel as sk
 from planners.io import load_map, load_movingai
@@ -69,3 +70,27 @@ def test_every_caller_shares_one_kernel_specialisation():
         sk._p_weight,
     ):
         assert len(helper.signatures) <= 1, (helper.py_func.__name__, helper.signatures)
+
+
+def test_open_list_growth_keeps_the_search_exact():
+    """Dijkstra from the centre of an open 1501 x 1501 grid holds up to 6000 open cells, past the heap's first
+    4096 entries, so the open list grows (between expansions, see `_astar`) at least once, with the 8 moves
+    and with the 48 of the adaptive neighbourhood. The cost to a corner is the exact straight diagonal,
+    750·√2, and every cell but one (the goal is the last at its distance, tied with the three other
+    corners) is expanded first."""
+    side = 1501
+    c = side // 2
+    blocked = np.zeros((side, side), bool)
+    for kw in (
+        dict(corner_nocut=True),
+        dict(corner_nocut=False, adaptive=True, th2=1.0, th3=1.0),  # P = 0 < th3: the 7x7 ring everywhere
+    ):
+        found, cells, cost, expanded, _, closed = sk.run_search(
+            blocked, (c, c), (0, 0), heuristic="zero", **kw
+        )
+        assert found, kw
+        assert cost == pytest.approx(c * np.sqrt(2.0), abs=1e-6), kw
+        assert expanded == int(closed.sum()) and side * side - 4 <= expanded <= side * side, kw
+        steps = np.abs(np.diff(cells, axis=0))
+        assert tuple(cells[0]) == (c, c) and tuple(cells[-1]) == (0, 0)
+        assert (steps.max(axis=1) <= (3 if kw.get("adaptive") else 1)).all(), kw
