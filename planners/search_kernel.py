@@ -251,7 +251,7 @@ def _p_weight(sat, W, x, y, gx, gy, p_floor):
     return 1.0 - math.log(p), p
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def _astar(
     state,  # uint8 [H*W] in/out: BLOCKED bits on entry; CLOSED / OPEN bits added by the search
     extra,  # float64 [H*W] (or empty: none): extra cost paid on entering a cell

@@ -12,10 +12,11 @@ import math
 import sys
 import time
 import traceback
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
-from planners.crossing.cost import COST_GROUP, cost_config, use_cost_config
+from planners.crossing.cost import COST_GROUP, CrossingCostConfig, cost_config, use_cost_config
 from planners.grid import GridMap, MapError
 from planners.metrics import above_optimum_pct
 from planners.params import ParamError
@@ -64,8 +65,31 @@ def shortest_possible(gm: GridMap) -> float | None:
     return float(r.metrics["length"]) if r.found else None
 
 
-def run_planners(req: PlanRequest) -> PlanOutcome:
-    """Plan with each planner; bad input becomes a one-line message, never an exception."""
+def _plan_one(name: str, req: PlanRequest, cost: CrossingCostConfig) -> tuple[PlanResult | None, str | None]:
+    """One planner of a request: (result, None), or (None, its one-line message) for bad input or a bug.
+
+    The crossing cost config is set here, in the thread that plans: `use_cost_config` is a context variable,
+    and a pool thread does not inherit the submitter's context."""
+    try:
+        with use_cost_config(cost):  # the Parameters tab's "crossing_cost" group
+            return make_planner(name, req.overrides.get(name) or None).plan(req.gm), None
+    except (MapError, ParamError) as e:
+        return None, str(e)
+    except Exception as e:  # a planner bug: say so in one line, keep the traceback for the log
+        traceback.print_exc(file=sys.stderr)
+        return None, f"{name} failed: {type(e).__name__}: {e}"
+
+
+def run_planners(req: PlanRequest, *, concurrent: bool = True) -> PlanOutcome:
+    """Plan with each planner; bad input becomes a one-line message, never an exception.
+
+    With `concurrent` (the default) the planners run at once, the first in the calling thread and each other
+    one in a thread of its own: the search kernel releases the GIL (`nogil`), so on a 2048 x 2048 map the
+    improved A* (~70 ms) runs beside the traditional A*'s ~0.3 s search instead of after it, and an edit's
+    paths wait for the slowest planner, not the sum. The threads are this call's own (not a shared pool), so
+    the extra planners' request (ACO takes seconds) never holds back the main two's. The outcome is the
+    serial one's: the planners share no state but the thread-safe field cache (`planners.map_cache`), and
+    results and errors are collected in the request's order."""
     t0 = time.perf_counter()
     results: dict[str, PlanResult] = {}
     errors: dict[str, str] = {}
@@ -79,15 +103,18 @@ def run_planners(req: PlanRequest) -> PlanOutcome:
     except ParamError as e:
         errors["params"] = str(e)
         return PlanOutcome(results, errors, (time.perf_counter() - t0) * 1e3)
-    for name in req.planners:
-        try:
-            with use_cost_config(cost):  # the Parameters tab's "crossing_cost" group
-                results[name] = make_planner(name, req.overrides.get(name) or None).plan(req.gm)
-        except (MapError, ParamError) as e:
-            errors[name] = str(e)
-        except Exception as e:  # a planner bug: say so in one line, keep the traceback for the log
-            traceback.print_exc(file=sys.stderr)
-            errors[name] = f"{name} failed: {type(e).__name__}: {e}"
+    names = list(dict.fromkeys(req.planners))  # a planner named twice is planned once, as the loop did
+    if concurrent and len(names) > 1:
+        with ThreadPoolExecutor(max_workers=len(names) - 1, thread_name_prefix="planner") as pool:
+            others = [pool.submit(_plan_one, n, req, cost) for n in names[1:]]
+            outs = [_plan_one(names[0], req, cost), *(f.result() for f in others)]
+    else:
+        outs = [_plan_one(n, req, cost) for n in names]
+    for name, (res, err) in zip(names, outs, strict=True):
+        if res is not None:
+            results[name] = res
+        else:
+            errors[name] = str(err)
     return PlanOutcome(results, errors, (time.perf_counter() - t0) * 1e3)
 
 
