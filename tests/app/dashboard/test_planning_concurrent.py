@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from app.dashboard.planning import PlanOutcome, PlanRequest, run_planners
+from app.paths import MAPS_DIR
 from planners import io
 from planners.crossing.cost import active_cost_config
 from planners.grid import Cell, GridMap, random_map
@@ -22,8 +23,6 @@ from planners.map_cache import CACHE
 from planners.registry import make_planner
 from planners.result import PlanResult
 from planners.search_kernel import _astar
-
-from app.paths import MAPS_DIR
 
 MAIN = ("astar", "improved")
 
@@ -131,7 +130,9 @@ def test_a_planner_bug_is_one_line_in_its_column(monkeypatch: pytest.MonkeyPatch
 
     monkeypatch.setattr(ImprovedAStar, "search", broken)
     con, ser = _both(PlanRequest(random_map(30, 30, 0.1, 4), MAIN))
-    assert ser.errors == {"improved": "improved failed: RuntimeError: boom"} and list(ser.results) == ["astar"]
+    assert ser.errors == {"improved": "improved failed: RuntimeError: boom"} and list(ser.results) == [
+        "astar"
+    ]
     _same_outcome(con, ser)
 
 
