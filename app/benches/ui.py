@@ -10,7 +10,7 @@
    -> both paths redrawn <= 300 ms at 2048², server memory reported; a size above the loaders' limit,
    `InputLimits.max_cells`, is measured with the limit raised in the benchmark's process, and says so). Per size `--repeats` fresh processes with the
    map field cache (`planners.map_cache`) on and as many with it off, interleaved: the load (until the
-   loaded map's paths are drawn and the client has received everything), the edits (median over every
+   loaded map's paths are drawn and the client has received its last frame of the load), the edits (median over every
    edit of every process), the bytes one websocket client receives and the process's peak RSS, and the
    off/on ratios measured in the same run.
 """
@@ -196,7 +196,10 @@ def large_map(n: int, cache: bool = True, edits: int = 3, redraw_timeout: float 
         load_paths = time.perf_counter() - t0
         client.quiet(1.0, timeout=600)
         load_bytes = client.bytes_received - b0
-        load_s = time.perf_counter() - t0 - 1.0  # minus the quiet second
+        # until the load's last frame arrived; `quiet` looks once a second, so its end minus the quiet second
+        # (the figure before 25 Dec 2026, kept as load_poll_s) overstates the load by up to a second
+        load_s = client.last_frame_at - t0
+        load_poll_s = time.perf_counter() - t0 - 1.0
         rng = np.random.default_rng(n)
         free = np.argwhere(dash.state.gm.cells == Cell.FREE)
         times, sent = [], []
@@ -225,6 +228,7 @@ def large_map(n: int, cache: bool = True, edits: int = 3, redraw_timeout: float 
             "above_limit": above_limit,
             "load_server_s": load_server,
             "load_s": max(load_s, load_paths),
+            "load_poll_s": max(load_poll_s, load_paths),
             "load_paths_s": load_paths,
             "load_bytes": load_bytes,
             "edit_bytes": float(np.median(sent)) if sent else float("nan"),
@@ -277,6 +281,7 @@ def _sizes(args: argparse.Namespace) -> int:
                 "textured": rs[0]["textured"],
                 "above_limit": bool(rs[0].get("above_limit", False)),
                 "load_s": float(np.median([r["load_s"] for r in rs])),
+                "load_poll_s": float(np.median([r.get("load_poll_s", r["load_s"]) for r in rs])),
                 "load_mb": float(np.median([r["load_bytes"] for r in rs])) / 1e6,
                 "edit_s": float(np.median([t for r in rs for t in r["edit_times_s"]])),
                 "edits": sum(len(r["edit_times_s"]) for r in rs),
@@ -293,7 +298,7 @@ def _sizes(args: argparse.Namespace) -> int:
         f"medians of {args.repeats} processes (load) and of all their edits (edit -> both paths redrawn)"
     )
     print(
-        f"{'size':>11}{'cache':>6}{'drawn as':>9}{'load s':>8}{'sent MB':>9}{'peak RSS MiB':>14}"
+        f"{'size':>11}{'cache':>6}{'drawn as':>9}{'load s':>8}{'poll s':>8}{'sent MB':>9}{'peak RSS MiB':>14}"
         f"{'edit->redraw s':>16}{'edits':>7}{'edit sent kB':>14}"
     )
     above = []
@@ -306,9 +311,13 @@ def _sizes(args: argparse.Namespace) -> int:
                 above.append(row["size"])
             print(
                 f"{row['size']:>5}x{row['size']:<5}{tag:>6}{'tiles' if r['textured'] else 'mesh':>9}"
-                f"{r['load_s']:>8.2f}{r['load_mb']:>9.1f}{r['peak_rss_mib']:>14.0f}{r['edit_s']:>16.3f}"
+                f"{r['load_s']:>8.2f}{r['load_poll_s']:>8.2f}{r['load_mb']:>9.1f}{r['peak_rss_mib']:>14.0f}{r['edit_s']:>16.3f}"
                 f"{r['edits']:>7}{r['edit_kb']:>14.0f}"
             )
+    print(
+        "(load s: until the client received the load's last frame; poll s: the figure before 25 Dec 2026, "
+        "the end of a once-a-second quiet check minus a second, up to 1 s more)"
+    )
     if above:
         sizes = ", ".join(f"{n}x{n}" for n in above)
         print(

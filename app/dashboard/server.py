@@ -192,13 +192,17 @@ class Dashboard:
 
     def _on_state_change(self, reason: str) -> None:
         if reason == "map":
-            # the grid first: the A* kernel holds the GIL while it runs, so a plan started first would hold
-            # back the recolouring (the edited cell would show only after the search)
+            # the plan first: the search kernel releases the GIL (`nogil`), so the grid's recolouring (on a
+            # new map its tiles: ~0.5 s at 2048²) runs during the plan's debounce and beside its search
+            # instead of before them; the grid's redraw takes `view_lock` at once, the paths' delivery only
+            # after the debounce and the search, so the paths are still drawn after the grid
+            self.planning.request_plan()
             self.map_panel.redraw()
             if self.state.map_serial != self._map_serial:  # another map: drop what belonged to the old one
                 self._map_serial = self.state.map_serial
                 self.playback.on_map_replaced()
                 self.map_panel.follow_map()
+            return
         if reason == "params":
             self.parameters.sync()
             self.playback.params_changed()

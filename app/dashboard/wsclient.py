@@ -40,6 +40,7 @@ class ViserWsClient:
         )
         self.bytes_received = 0
         self.frames = 0
+        self.last_frame_at = 0.0  # time.perf_counter() when the latest frame arrived (benchmarks)
         self.messages: list[dict[str, Any]] = []
         self._cond = threading.Condition()
         self._closed = False
@@ -72,6 +73,7 @@ class ViserWsClient:
                 with self._cond:
                     self.bytes_received += len(raw)
                     self.frames += 1
+                    self.last_frame_at = time.perf_counter()
                     # keep the small messages only (the scene's binary payloads are counted, not kept)
                     self.messages.extend(
                         {
