@@ -189,3 +189,58 @@ def test_disabled_cache_computes_every_time():
         cache.get(SAT_FIELD, m)
         assert cache.counts() == {"full": 2, "incremental": 0, "hits": 0}
     assert cache.on
+
+
+def test_threads_asking_for_one_field_at_once_compute_it_once():
+    """The dashboard plans a request's planners on threads at once (`app.dashboard.planning.run_planners`):
+    callers that ask for the same entry together get one full computation and the same array, and callers on
+    two map versions each get their own version's field (the oracle: `repulsive_field` in full)."""
+    import threading
+    import time
+
+    calls: list[int] = []
+
+    def slow(mask: np.ndarray) -> np.ndarray:
+        calls.append(1)
+        time.sleep(0.05)  # long enough that the other threads arrive while it computes
+        return repulsive_field(mask, 1.0, 1.5)
+
+    spec = FieldSpec("slow_repulsive", (), slow, reach=2)
+    cache = FieldCache()
+    m = random_map(40, 30, 0.2, 3).cells == Cell.OBSTACLE
+    start = threading.Barrier(4)
+    got: list[np.ndarray] = []
+
+    def ask() -> None:
+        start.wait()
+        got.append(cache.get(spec, m.copy()))
+
+    threads = [threading.Thread(target=ask) for _ in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(calls) == 1 and cache.counts() == {"full": 1, "incremental": 0, "hits": 3}
+    assert all(g is got[0] for g in got)
+    np.testing.assert_array_equal(got[0], repulsive_field(m, 1.0, 1.5))
+
+    # two versions asked for at once (the main plan and an older extras plan): each its own, the held intact
+    m2 = m.copy()
+    m2[10, 10] = not m2[10, 10]
+    held = got[0]
+    before = held.copy()
+    out: dict[int, np.ndarray] = {}
+    both = threading.Barrier(2)
+
+    def ask_version(k: int, mask: np.ndarray) -> None:
+        both.wait()
+        out[k] = cache.get(spec, mask)
+
+    ts = [threading.Thread(target=ask_version, args=(k, mk)) for k, mk in ((1, m), (2, m2))]
+    for t in ts:
+        t.start()
+    for t in ts:
+        t.join()
+    np.testing.assert_array_equal(out[1], repulsive_field(m, 1.0, 1.5))
+    np.testing.assert_array_equal(out[2], repulsive_field(m2, 1.0, 1.5))
+    np.testing.assert_array_equal(held, before)
