@@ -9,6 +9,7 @@ definitions are in `planners.metrics`; this module only formats them.
 from __future__ import annotations
 
 import math
+import os
 import sys
 import time
 import traceback
@@ -80,6 +81,14 @@ def _plan_one(name: str, req: PlanRequest, cost: CrossingCostConfig) -> tuple[Pl
         return None, f"{name} failed: {type(e).__name__}: {e}"
 
 
+def _cpus() -> int:
+    """The CPUs this process may run on (threads gain nothing on one)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
 def run_planners(req: PlanRequest, *, concurrent: bool = True) -> PlanOutcome:
     """Plan with each planner; bad input becomes a one-line message, never an exception.
 
@@ -87,8 +96,9 @@ def run_planners(req: PlanRequest, *, concurrent: bool = True) -> PlanOutcome:
     one in a thread of its own: the search kernel releases the GIL (`nogil`), so on a 2048 x 2048 map the
     improved A* (~70 ms) runs beside the traditional A*'s ~0.3 s search instead of after it, and an edit's
     paths wait for the slowest planner, not the sum. The threads are this call's own (not a shared pool), so
-    the extra planners' request (ACO takes seconds) never holds back the main two's. The outcome is the
-    serial one's: the planners share no state but the thread-safe field cache (`planners.map_cache`), and
+    the extra planners' request (ACO takes seconds) never holds back the main two's. The gain needs a free
+    core: on a machine whose cores are all busy the threads only share them (measured: 0.91-0.95x of the
+    serial time at 2048² with the 2 cores saturated, docs/dashboard.md). The outcome is the serial one's: the planners share no state but the thread-safe field cache (`planners.map_cache`), and
     results and errors are collected in the request's order."""
     t0 = time.perf_counter()
     results: dict[str, PlanResult] = {}
@@ -104,7 +114,7 @@ def run_planners(req: PlanRequest, *, concurrent: bool = True) -> PlanOutcome:
         errors["params"] = str(e)
         return PlanOutcome(results, errors, (time.perf_counter() - t0) * 1e3)
     names = list(dict.fromkeys(req.planners))  # a planner named twice is planned once, as the loop did
-    if concurrent and len(names) > 1:
+    if concurrent and len(names) > 1 and _cpus() > 1:
         with ThreadPoolExecutor(max_workers=len(names) - 1, thread_name_prefix="planner") as pool:
             others = [pool.submit(_plan_one, n, req, cost) for n in names[1:]]
             outs = [_plan_one(names[0], req, cost), *(f.result() for f in others)]

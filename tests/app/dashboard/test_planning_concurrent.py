@@ -27,6 +27,14 @@ from planners.search_kernel import _astar
 MAIN = ("astar", "improved")
 
 
+@pytest.fixture(autouse=True)
+def _two_cpus(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The threads run on a one-CPU runner too (`run_planners` plans serially on one CPU)."""
+    import app.dashboard.planning as planning
+
+    monkeypatch.setattr(planning, "_cpus", lambda: 2)
+
+
 def _same_result(a: PlanResult, b: PlanResult) -> None:
     assert a.planner == b.planner and a.found == b.found and a.status == b.status
     np.testing.assert_array_equal(a.path, b.path)
