@@ -12,7 +12,8 @@
    map field cache (`planners.map_cache`) on and as many with it off, interleaved: the load (until the
    loaded map's paths are drawn and the client has received its last frame of the load), the edits (median over every
    edit of every process), the bytes one websocket client receives and the process's peak RSS, and the
-   off/on ratios measured in the same run.
+   off/on ratios measured in the same run; and, before and after the runs, whether the machine had a free
+   core (`free_core_ratio`: an edit's planners run on threads, which gains only then) and its load average.
 """
 
 from __future__ import annotations
@@ -260,9 +261,44 @@ def _one(n: int, cache: bool, edits: int) -> dict | None:
     return json.loads(line[4:])
 
 
+def free_core_ratio(n: int = 1024, repeats: int = 3) -> float:
+    """How long two traditional A* searches on an n x n random map take on two threads at once, over one
+    alone (medians): about 1 with a free core, 2 or more when the machine's cores are busy. The planners of
+    an edit run on threads (`app.dashboard.planning.run_planners`), which gains only with a free core, so
+    the table says which case it was measured in."""
+    import statistics
+
+    from planners.grid import Cell, random_map
+    from planners.search_kernel import run_search
+
+    gm = random_map(n, n, 0.2, 1)
+    blocked = gm.cells == Cell.OBSTACLE
+
+    def search() -> None:
+        run_search(blocked, gm.start, gm.goal, heuristic="euclidean", corner_nocut=False)
+
+    search()
+    one, two = [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        search()
+        one.append(time.perf_counter() - t0)
+        threads = [threading.Thread(target=search) for _ in range(2)]
+        t0 = time.perf_counter()
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        two.append(time.perf_counter() - t0)
+    return statistics.median(two) / statistics.median(one)
+
+
 def _sizes(args: argparse.Namespace) -> int:
     """Per size, `--repeats` fresh processes with the field cache on and as many with it off, interleaved;
     medians over the processes (load) and over every edit (edit -> redraw)."""
+    import os
+
+    cores = free_core_ratio()
     summary = []
     for n in args.sizes:
         runs: dict[bool, list[dict]] = {True: [], False: []}
@@ -290,9 +326,16 @@ def _sizes(args: argparse.Namespace) -> int:
                 "cache_counts": rs[-1]["cache_counts"],
             }
         summary.append(row)
+    cores_after = free_core_ratio()
+    load = os.getloadavg()[0]
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(json.dumps({"sizes": summary, "two_searches_over_one": [cores, cores_after]}, indent=2))
         return 0
+    print(
+        f"Load average {load:.2f} on {os.cpu_count()} CPUs; two A* searches on two threads take {cores:.2f}x / "
+        f"{cores_after:.2f}x one (before / after the runs; ~1: a free core, >= 2: none, so the planners' "
+        "threads cannot gain)"
+    )
     print(
         "Large random maps (density 0.2, 0.05 m/cell) loaded into a running dashboard, one websocket client; "
         f"medians of {args.repeats} processes (load) and of all their edits (edit -> both paths redrawn)"
