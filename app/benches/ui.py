@@ -10,8 +10,8 @@
    -> both paths redrawn <= 300 ms at 2048², server memory reported; a size above the loaders' limit,
    `InputLimits.max_cells`, is measured with the limit raised in the benchmark's process, and says so). Per size `--repeats` fresh processes with the
    map field cache (`planners.map_cache`) on and as many with it off, interleaved: the load (until the
-   loaded map's paths are drawn and the client has received its last frame of the load), the edits (median over every
-   edit of every process), the bytes one websocket client receives and the process's peak RSS, and the
+   loaded map's paths are drawn and the client has received its last frame of the load), the edits (median
+   over every edit of every process), the bytes one websocket client receives and the process's peak RSS, and the
    off/on ratios measured in the same run; and, before and after the runs, whether the machine had a free
    core (`free_core_ratio`: an edit's planners run on threads, which gains only then) and its load average.
 """
@@ -332,7 +332,8 @@ def _sizes(args: argparse.Namespace) -> int:
         print(json.dumps({"sizes": summary, "two_searches_over_one": [cores, cores_after]}, indent=2))
         return 0
     print(
-        f"Load average {load:.2f} on {os.cpu_count()} CPUs; two A* searches on two threads take {cores:.2f}x / "
+        f"Load average {load:.2f} on {os.cpu_count()} CPUs; two A* searches on two threads take "
+        f"{cores:.2f}x / "
         f"{cores_after:.2f}x one (before / after the runs; ~1: a free core, >= 2: none, so the planners' "
         "threads cannot gain)"
     )
@@ -354,7 +355,8 @@ def _sizes(args: argparse.Namespace) -> int:
                 above.append(row["size"])
             print(
                 f"{row['size']:>5}x{row['size']:<5}{tag:>6}{'tiles' if r['textured'] else 'mesh':>9}"
-                f"{r['load_s']:>8.2f}{r['load_poll_s']:>8.2f}{r['load_mb']:>9.1f}{r['peak_rss_mib']:>14.0f}{r['edit_s']:>16.3f}"
+                f"{r['load_s']:>8.2f}{r['load_poll_s']:>8.2f}{r['load_mb']:>9.1f}"
+                f"{r['peak_rss_mib']:>14.0f}{r['edit_s']:>16.3f}"
                 f"{r['edits']:>7}{r['edit_kb']:>14.0f}"
             )
     print(

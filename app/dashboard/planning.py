@@ -92,14 +92,18 @@ def _cpus() -> int:
 def run_planners(req: PlanRequest, *, concurrent: bool = True) -> PlanOutcome:
     """Plan with each planner; bad input becomes a one-line message, never an exception.
 
-    With `concurrent` (the default) the planners run at once, the first in the calling thread and each other
-    one in a thread of its own: the search kernel releases the GIL (`nogil`), so on a 2048 x 2048 map the
-    improved A* (~70 ms) runs beside the traditional A*'s ~0.3 s search instead of after it, and an edit's
-    paths wait for the slowest planner, not the sum. The threads are this call's own (not a shared pool), so
-    the extra planners' request (ACO takes seconds) never holds back the main two's. The gain needs a free
-    core: on a machine whose cores are all busy the threads only share them (measured: 0.91-0.95x of the
-    serial time at 2048² with the 2 cores saturated, docs/dashboard.md). The outcome is the serial one's: the planners share no state but the thread-safe field cache (`planners.map_cache`), and
-    results and errors are collected in the request's order."""
+    With `concurrent` (the default) the planners run at once, at most as many as there are CPUs (each holds
+    its own search arrays, ~0.1 GB at 2048², so a long "Compare also" list does not plan all at once): the
+    first in the calling thread, the others in threads of this call's own (not a shared pool, so the extra
+    planners' request, ACO taking seconds, never holds back the main two's). The search kernel releases the
+    GIL (`nogil`), so on a 2048 x 2048 map the improved A* (~70 ms) runs beside the traditional A*'s ~0.3 s
+    search instead of after it, and an edit's paths wait for the slower planner, not for both. That needs a
+    free core: with every core busy the threads only share them (0.91-0.95x of the serial time measured at
+    2048² on 2 saturated cores, docs/dashboard.md).
+
+    The outcome is the serial one's: the planners share no state but the thread-safe field cache
+    (`planners.map_cache`), each thread sets the crossing cost config itself, and results and errors are
+    collected in the request's order."""
     t0 = time.perf_counter()
     results: dict[str, PlanResult] = {}
     errors: dict[str, str] = {}
@@ -114,8 +118,9 @@ def run_planners(req: PlanRequest, *, concurrent: bool = True) -> PlanOutcome:
         errors["params"] = str(e)
         return PlanOutcome(results, errors, (time.perf_counter() - t0) * 1e3)
     names = list(dict.fromkeys(req.planners))  # a planner named twice is planned once, as the loop did
-    if concurrent and len(names) > 1 and _cpus() > 1:
-        with ThreadPoolExecutor(max_workers=len(names) - 1, thread_name_prefix="planner") as pool:
+    workers = min(len(names), _cpus()) if concurrent else 1
+    if workers > 1:
+        with ThreadPoolExecutor(max_workers=workers - 1, thread_name_prefix="planner") as pool:
             others = [pool.submit(_plan_one, n, req, cost) for n in names[1:]]
             outs = [_plan_one(names[0], req, cost), *(f.result() for f in others)]
     else:

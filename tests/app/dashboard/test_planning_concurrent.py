@@ -1,4 +1,4 @@
-"""`run_planners` plans a request's planners concurrently (one thread each); its outcome must be the serial one's.
+"""`run_planners` plans a request's planners concurrently (on threads); its outcome must be the serial one's.
 
 The oracle is the serial loop (`run_planners(..., concurrent=False)`, the code before issue 13's threads) on
 the same request, with fresh field caches (`planners.map_cache`) for both: every result (paths, counts,
@@ -172,5 +172,35 @@ def test_the_crossing_cost_config_reaches_every_planners_thread(monkeypatch: pyt
 
 
 def test_the_search_kernel_releases_the_gil() -> None:
-    """What lets the planners overlap: `_astar` is compiled with nogil (the kernel touches no Python object)."""
+    """What lets the planners overlap: `_astar` is compiled with nogil (it touches no Python object)."""
     assert _astar.targetoptions.get("nogil") is True
+
+
+def test_at_most_one_planner_per_cpu_plans_at_once(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Each planner holds its own search arrays (~0.1 GB at 2048²): a long "Compare also" list plans at most
+    `_cpus()` (here 2) at once, and the outcome is still the serial one's."""
+    import time
+
+    from planners.base import GridPlanner
+
+    running, most = [0], [0]
+    lock = threading.Lock()
+    plan = GridPlanner.plan
+
+    def counting(self, gm, *a, **k):
+        with lock:
+            running[0] += 1
+            most[0] = max(most[0], running[0])
+        try:
+            time.sleep(0.02)  # so that planners allowed to overlap do
+            return plan(self, gm, *a, **k)
+        finally:
+            with lock:
+                running[0] -= 1
+
+    monkeypatch.setattr(GridPlanner, "plan", counting)
+    names = (*MAIN, "dijkstra", "theta", "lazy-theta", "jps")
+    con, ser = _both(PlanRequest(random_map(50, 50, 0.15, 9), names))
+    assert not ser.errors and list(ser.results) == list(names)
+    _same_outcome(con, ser)
+    assert most[0] == 2
