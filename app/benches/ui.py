@@ -10,9 +10,10 @@
    -> both paths redrawn <= 300 ms at 2048², server memory reported; a size above the loaders' limit,
    `InputLimits.max_cells`, is measured with the limit raised in the benchmark's process, and says so). Per size `--repeats` fresh processes with the
    map field cache (`planners.map_cache`) on and as many with it off, interleaved: the load (until the
-   loaded map's paths are drawn and the client has received everything), the edits (median over every
-   edit of every process), the bytes one websocket client receives and the process's peak RSS, and the
-   off/on ratios measured in the same run.
+   loaded map's paths are drawn and the client has received its last frame of the load), the edits (median
+   over every edit of every process), the bytes one websocket client receives and the process's peak RSS, and the
+   off/on ratios measured in the same run; and, before and after the runs, whether the machine had a free
+   core (`free_core_ratio`: an edit's planners run on threads, which gains only then) and its load average.
 """
 
 from __future__ import annotations
@@ -196,7 +197,10 @@ def large_map(n: int, cache: bool = True, edits: int = 3, redraw_timeout: float 
         load_paths = time.perf_counter() - t0
         client.quiet(1.0, timeout=600)
         load_bytes = client.bytes_received - b0
-        load_s = time.perf_counter() - t0 - 1.0  # minus the quiet second
+        # until the load's last frame arrived; `quiet` looks once a second, so its end minus the quiet second
+        # (the figure before 25 Dec 2026, kept as load_poll_s) overstates the load by up to a second
+        load_s = client.last_frame_at - t0
+        load_poll_s = time.perf_counter() - t0 - 1.0
         rng = np.random.default_rng(n)
         free = np.argwhere(dash.state.gm.cells == Cell.FREE)
         times, sent = [], []
@@ -225,6 +229,7 @@ def large_map(n: int, cache: bool = True, edits: int = 3, redraw_timeout: float 
             "above_limit": above_limit,
             "load_server_s": load_server,
             "load_s": max(load_s, load_paths),
+            "load_poll_s": max(load_poll_s, load_paths),
             "load_paths_s": load_paths,
             "load_bytes": load_bytes,
             "edit_bytes": float(np.median(sent)) if sent else float("nan"),
@@ -256,9 +261,44 @@ def _one(n: int, cache: bool, edits: int) -> dict | None:
     return json.loads(line[4:])
 
 
+def free_core_ratio(n: int = 1024, repeats: int = 3) -> float:
+    """How long two traditional A* searches on an n x n random map take on two threads at once, over one
+    alone (medians): about 1 with a free core, 2 or more when the machine's cores are busy. The planners of
+    an edit run on threads (`app.dashboard.planning.run_planners`), which gains only with a free core, so
+    the table says which case it was measured in."""
+    import statistics
+
+    from planners.grid import Cell, random_map
+    from planners.search_kernel import run_search
+
+    gm = random_map(n, n, 0.2, 1)
+    blocked = gm.cells == Cell.OBSTACLE
+
+    def search() -> None:
+        run_search(blocked, gm.start, gm.goal, heuristic="euclidean", corner_nocut=False)
+
+    search()
+    one, two = [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        search()
+        one.append(time.perf_counter() - t0)
+        threads = [threading.Thread(target=search) for _ in range(2)]
+        t0 = time.perf_counter()
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        two.append(time.perf_counter() - t0)
+    return statistics.median(two) / statistics.median(one)
+
+
 def _sizes(args: argparse.Namespace) -> int:
     """Per size, `--repeats` fresh processes with the field cache on and as many with it off, interleaved;
     medians over the processes (load) and over every edit (edit -> redraw)."""
+    import os
+
+    cores = free_core_ratio()
     summary = []
     for n in args.sizes:
         runs: dict[bool, list[dict]] = {True: [], False: []}
@@ -277,6 +317,7 @@ def _sizes(args: argparse.Namespace) -> int:
                 "textured": rs[0]["textured"],
                 "above_limit": bool(rs[0].get("above_limit", False)),
                 "load_s": float(np.median([r["load_s"] for r in rs])),
+                "load_poll_s": float(np.median([r.get("load_poll_s", r["load_s"]) for r in rs])),
                 "load_mb": float(np.median([r["load_bytes"] for r in rs])) / 1e6,
                 "edit_s": float(np.median([t for r in rs for t in r["edit_times_s"]])),
                 "edits": sum(len(r["edit_times_s"]) for r in rs),
@@ -285,15 +326,23 @@ def _sizes(args: argparse.Namespace) -> int:
                 "cache_counts": rs[-1]["cache_counts"],
             }
         summary.append(row)
+    cores_after = free_core_ratio()
+    load = os.getloadavg()[0]
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(json.dumps({"sizes": summary, "two_searches_over_one": [cores, cores_after]}, indent=2))
         return 0
+    print(
+        f"Load average {load:.2f} on {os.cpu_count()} CPUs; two A* searches on two threads take "
+        f"{cores:.2f}x / "
+        f"{cores_after:.2f}x one (before / after the runs; ~1: a free core, >= 2: none, so the planners' "
+        "threads cannot gain)"
+    )
     print(
         "Large random maps (density 0.2, 0.05 m/cell) loaded into a running dashboard, one websocket client; "
         f"medians of {args.repeats} processes (load) and of all their edits (edit -> both paths redrawn)"
     )
     print(
-        f"{'size':>11}{'cache':>6}{'drawn as':>9}{'load s':>8}{'sent MB':>9}{'peak RSS MiB':>14}"
+        f"{'size':>11}{'cache':>6}{'drawn as':>9}{'load s':>8}{'poll s':>8}{'sent MB':>9}{'peak RSS MiB':>14}"
         f"{'edit->redraw s':>16}{'edits':>7}{'edit sent kB':>14}"
     )
     above = []
@@ -306,9 +355,14 @@ def _sizes(args: argparse.Namespace) -> int:
                 above.append(row["size"])
             print(
                 f"{row['size']:>5}x{row['size']:<5}{tag:>6}{'tiles' if r['textured'] else 'mesh':>9}"
-                f"{r['load_s']:>8.2f}{r['load_mb']:>9.1f}{r['peak_rss_mib']:>14.0f}{r['edit_s']:>16.3f}"
+                f"{r['load_s']:>8.2f}{r['load_poll_s']:>8.2f}{r['load_mb']:>9.1f}"
+                f"{r['peak_rss_mib']:>14.0f}{r['edit_s']:>16.3f}"
                 f"{r['edits']:>7}{r['edit_kb']:>14.0f}"
             )
+    print(
+        "(load s: until the client received the load's last frame; poll s: the figure before 25 Dec 2026, "
+        "the end of a once-a-second quiet check minus a second, up to 1 s more)"
+    )
     if above:
         sizes = ", ".join(f"{n}x{n}" for n in above)
         print(

@@ -9,13 +9,15 @@ definitions are in `planners.metrics`; this module only formats them.
 from __future__ import annotations
 
 import math
+import os
 import sys
 import time
 import traceback
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
-from planners.crossing.cost import COST_GROUP, cost_config, use_cost_config
+from planners.crossing.cost import COST_GROUP, CrossingCostConfig, cost_config, use_cost_config
 from planners.grid import GridMap, MapError
 from planners.metrics import above_optimum_pct
 from planners.params import ParamError
@@ -64,8 +66,44 @@ def shortest_possible(gm: GridMap) -> float | None:
     return float(r.metrics["length"]) if r.found else None
 
 
-def run_planners(req: PlanRequest) -> PlanOutcome:
-    """Plan with each planner; bad input becomes a one-line message, never an exception."""
+def _plan_one(name: str, req: PlanRequest, cost: CrossingCostConfig) -> tuple[PlanResult | None, str | None]:
+    """One planner of a request: (result, None), or (None, its one-line message) for bad input or a bug.
+
+    The crossing cost config is set here, in the thread that plans: `use_cost_config` is a context variable,
+    and a pool thread does not inherit the submitter's context."""
+    try:
+        with use_cost_config(cost):  # the Parameters tab's "crossing_cost" group
+            return make_planner(name, req.overrides.get(name) or None).plan(req.gm), None
+    except (MapError, ParamError) as e:
+        return None, str(e)
+    except Exception as e:  # a planner bug: say so in one line, keep the traceback for the log
+        traceback.print_exc(file=sys.stderr)
+        return None, f"{name} failed: {type(e).__name__}: {e}"
+
+
+def _cpus() -> int:
+    """The CPUs this process may run on (threads gain nothing on one)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def run_planners(req: PlanRequest, *, concurrent: bool = True) -> PlanOutcome:
+    """Plan with each planner; bad input becomes a one-line message, never an exception.
+
+    With `concurrent` (the default) the planners run at once, at most as many as there are CPUs (each holds
+    its own search arrays, ~0.1 GB at 2048², so a long "Compare also" list does not plan all at once): the
+    first in the calling thread, the others in threads of this call's own (not a shared pool, so the extra
+    planners' request, ACO taking seconds, never holds back the main two's). The search kernel releases the
+    GIL (`nogil`), so on a 2048 x 2048 map the improved A* (~70 ms) runs beside the traditional A*'s ~0.3 s
+    search instead of after it, and an edit's paths wait for the slower planner, not for both. That needs a
+    free core: with every core busy the threads only share them (0.91-0.95x of the serial time measured at
+    2048² on 2 saturated cores, docs/dashboard.md).
+
+    The outcome is the serial one's: the planners share no state but the thread-safe field cache
+    (`planners.map_cache`), each thread sets the crossing cost config itself, and results and errors are
+    collected in the request's order."""
     t0 = time.perf_counter()
     results: dict[str, PlanResult] = {}
     errors: dict[str, str] = {}
@@ -79,15 +117,19 @@ def run_planners(req: PlanRequest) -> PlanOutcome:
     except ParamError as e:
         errors["params"] = str(e)
         return PlanOutcome(results, errors, (time.perf_counter() - t0) * 1e3)
-    for name in req.planners:
-        try:
-            with use_cost_config(cost):  # the Parameters tab's "crossing_cost" group
-                results[name] = make_planner(name, req.overrides.get(name) or None).plan(req.gm)
-        except (MapError, ParamError) as e:
-            errors[name] = str(e)
-        except Exception as e:  # a planner bug: say so in one line, keep the traceback for the log
-            traceback.print_exc(file=sys.stderr)
-            errors[name] = f"{name} failed: {type(e).__name__}: {e}"
+    names = list(dict.fromkeys(req.planners))  # a planner named twice is planned once, as the loop did
+    workers = min(len(names), _cpus()) if concurrent else 1
+    if workers > 1:
+        with ThreadPoolExecutor(max_workers=workers - 1, thread_name_prefix="planner") as pool:
+            others = [pool.submit(_plan_one, n, req, cost) for n in names[1:]]
+            outs = [_plan_one(names[0], req, cost), *(f.result() for f in others)]
+    else:
+        outs = [_plan_one(n, req, cost) for n in names]
+    for name, (res, err) in zip(names, outs, strict=True):
+        if res is not None:
+            results[name] = res
+        else:
+            errors[name] = str(err)
     return PlanOutcome(results, errors, (time.perf_counter() - t0) * 1e3)
 
 
