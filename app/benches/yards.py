@@ -119,7 +119,10 @@ def _run(jobs: list, n_jobs: int) -> list[dict[str, Any]]:
         return list(ex.map(_episode, jobs, chunksize=1))
 
 
-def _stats(rows: list[dict[str, Any]]) -> dict[str, Any]:
+def _stats(rows: list[dict[str, Any]], expect: str = "goal") -> dict[str, Any]:
+    """One map and DWA's summary; ``failures`` lists each episode that did not end `expect` (its seed, reason,
+    simulated end time and clearance to the workers), so that it can be replayed (`planners.dwa.simulate`
+    with that seed, or the dashboard's step inspector)."""
     reasons: dict[str, int] = {}
     for r in rows:
         reasons[r["reason"]] = reasons.get(r["reason"], 0) + 1
@@ -142,6 +145,16 @@ def _stats(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "wall_median_s": statistics.median(walls) if walls else math.nan,
         "wall_max_s": max(walls) if walls else math.nan,
         "passage": next((r["passage"] for r in rows if r["passage"]), None),
+        "failures": [
+            {
+                "seed": r["seed"],
+                "reason": r["reason"],
+                "t_s": r["time_s"],
+                "min_clearance_dynamic_m": r["min_clearance_dynamic"],
+            }
+            for r in rows
+            if r["reason"] != expect
+        ],
     }
 
 
@@ -185,7 +198,7 @@ def run(args: argparse.Namespace) -> int:
         }
     for n, _ in no_way:
         out["no_way"][n] = {
-            loc: _stats([r for r in rows if r["map"] == n and r["local"] == loc]) for loc in LOCALS
+            loc: _stats([r for r in rows if r["map"] == n and r["local"] == loc], "no_path") for loc in LOCALS
         }
     out["wall_s"] = time.perf_counter() - t0
     if args.json:
@@ -211,6 +224,9 @@ def run(args: argparse.Namespace) -> int:
                 f"{_f(s['min_clearance_static_m'], 3):>12}{_f(s['min_clearance_dynamic_m'], 3):>12}"
                 f"{_f(s['time_median_s'], 1):>10}  {reasons}"
             )
+            if s["failures"]:
+                failed = ", ".join(f"{f['seed']} {f['reason']} at {f['t_s']:.1f} s" for f in s["failures"])
+                print(f"{'':<14}{'':<22}  seeds: {failed}")
     print("\nMaps without a way: no_path rate, wall time to it (median / max, warm workers), the passage")
     print(f"{'map':<14}{'local':<14}{'no_path':>9}{'median s':>10}{'max s':>8}  narrowest passage")
     for n, per in out["no_way"].items():
