@@ -38,8 +38,9 @@ The step, top to bottom:
    If no forward sample is admissible but a reversing one passes every other filter (the robot is backing
    up), slow the reversal down ("reverse"). Else, if a moving obstacle is in sight, evade: take the sample
    that keeps the static bar and stays farthest from the moving obstacles' constant-velocity prediction
-   over the braking horizon (a robot that stops waits to be hit). If nothing keeps the static bar, brake as
-   hard as the window allows, keeping the curvature.
+   over the braking horizon (a robot that stops waits to be hit); with the robot preset, first the samples
+   whose first conflict with that prediction over the long horizon comes latest (`conflict_time`). If
+   nothing keeps the static bar, brake as hard as the window allows, keeping the curvature.
 """
 
 from __future__ import annotations
@@ -195,6 +196,22 @@ class DWAPlanner:
         if self.reach == 0.0 or not len(obs.radii):
             return obs
         return replace(obs, radii=obs.radii + self.reach)
+
+    def conflict_time(self, s: Samples) -> np.ndarray:
+        """[n] robot preset's evade: the first time (s) at which the body would come closer than the moving bar
+        (``thr_dyn``) to a moving obstacle's constant-velocity prediction, the robot held at its stop point
+        after its check horizon; inf if not within dynamic_horizon. (Only when no sample is admissible: a few
+        [obstacles, samples, steps] arrays.)"""
+        obs = s.obs
+        tau = self.times_dyn[: self.n_dyn + 1]
+        hold = np.minimum(s.n_check, s.xs.shape[1] - 1)
+        h = np.minimum(np.arange(len(tau))[None, :], hold[:, None])  # [n, D + 1]
+        rx, ry = np.take_along_axis(s.xs, h, 1), np.take_along_axis(s.ys, h, 1)
+        ox = obs.positions[:, 0, None, None] + obs.velocities[:, 0, None, None] * tau[None, None, :]
+        oy = obs.positions[:, 1, None, None] + obs.velocities[:, 1, None, None] * tau[None, None, :]
+        d = np.hypot(rx[None] - ox, ry[None] - oy) - obs.radii[:, None, None]  # [o, n, D + 1]
+        bad = (d < s.thr_dyn - 1e-12).any(axis=0)
+        return np.where(bad.any(axis=1), tau[bad.argmax(axis=1)], np.inf)
 
     def escape_clearance(self, s: Samples, floor: np.ndarray | None = None) -> np.ndarray:
         """[n] the best clearance to the moving obstacles' constant-velocity prediction over dynamic_horizon of
@@ -483,6 +500,16 @@ class DWAPlanner:
             best = int(np.argmax(np.where(top, s.dyn_check(), -np.inf)))
             return best, "reverse", float(V[best]), float(W[best])
         static_ok = s.static_check >= s.thr_static - 1e-12
+        if len(s.obs.radii) and self.footprint is not None and s.long_check is not None and static_ok.any():
+            # robot preset: evade by the latest first conflict with the moving obstacles over the long
+            # horizon (`conflict_time`; inf: none), then by the clearance over the braking horizon. Struck
+            # whatever it does, the clearance only ranks the samples by the depth of the overlap: a robot
+            # standing at a worker's lane stood still until he walked into it (docs/dwa.md, "Why the yard
+            # episodes fail")
+            late = np.where(static_ok, self.conflict_time(s), -np.inf)
+            top = static_ok & (late >= late.max())
+            best = int(np.argmax(np.where(top, s.evade_score, -np.inf)))
+            return best, "evade", float(V[best]), float(W[best])
         if len(s.obs.radii) and static_ok.any():
             # a moving obstacle leaves no admissible sample: evade it (the largest clearance from the
             # moving obstacles' constant-velocity prediction over the braking horizon; reversing samples

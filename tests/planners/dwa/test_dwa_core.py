@@ -428,3 +428,59 @@ def test_following_a_patrol_keeps_room_for_it_to_turn_back():
     assert a.v < b.v
     assert (a.back_check[a.admissible] >= a.thr_dyn - 1e-12).all()
     assert a.back_check[b.best] < a.thr_dyn  # the same window: what the planner without it chose
+
+
+# ------------------------------------------------------------------------ robot preset: evading by the time to conflict
+def _robot_evade_case(worker_velocity: tuple[float, float]):
+    """A robot-preset DWA at rest at (6, 6) m heading +x on an empty 12 m map (0.25 m cells); a worker
+    (radius 0.3 m) 5 m to its right at (6, 1) m, with the given velocity."""
+    from planners.dwa.world import FieldClearance
+    from planners.footprint import robot_footprint
+
+    res = 0.25
+    field = BoundaryDistanceField(np.zeros((48, 48), dtype=bool), 10)
+    obs = Obstacles(
+        static=FieldClearance(field, res),
+        positions=np.array([[6.0, 1.0]]),
+        velocities=np.array([list(worker_velocity)]),
+        radii=np.array([0.3]),
+        static_error=res / 10,
+    )
+    cfg = with_overrides(default_config("dwa"), {"preset": "robot"})
+    planner = DWAPlanner("dwa", PAPER, cfg)
+    s = planner.samples((6.0, 6.0, 0.0), (0.0, 0.0), obs)
+    return planner, s, robot_footprint().circumscribed_radius
+
+
+def test_conflict_time_hand_worked():
+    # The worker walks straight at the robot at 0.5 m/s. The sample that stands still (v = 0, ω = 0) conflicts
+    # when the centre distance 5 − 0.5·t less the worker's 0.3 m and the body's circumscribed radius R drops
+    # below the moving bar, clearance 0.10 m (the robot is clear now): t > t* = (5 − 0.3 − R − 0.1) / 0.5;
+    # the first step k·dt (0.1 s) past t*.
+    planner, s, reach = _robot_evade_case((0.0, 0.5))
+    t_star = (5.0 - 0.3 - reach - 0.1) / 0.5
+    expect = math.floor(t_star / 0.1 + 1e-9) * 0.1 + 0.1
+    still = np.flatnonzero((s.V == 0.0) & (s.W == 0.0))
+    assert len(still) == 1 and s.thr_dyn == pytest.approx(0.1)
+    assert planner.conflict_time(s)[still[0]] == pytest.approx(expect, abs=1e-9)
+    assert 7.0 < expect < 8.0  # within the 12 s dynamic_horizon
+    # walking away from the robot: no sample conflicts within the horizon
+    planner, s, _ = _robot_evade_case((0.0, -0.5))
+    assert np.isinf(planner.conflict_time(s)).all()
+
+
+def test_robot_evade_clears_a_workers_lane_before_he_arrives():
+    """yard-5, traditional DWA, seed 7 (docs/dwa.md, "Why the yard episodes fail"): the robot comes to a stop
+    at (15.25, 11.25) m, in the x = 15 m lane, and a worker walks up the lane at it. Evading by the clearance
+    over the braking horizon, it stood there and was struck at t = 43.0 s; evading by the latest first
+    conflict, it gets out of his way and reaches the goal, never touching him."""
+    from planners.dwa import simulate
+    from planners.yards import yard_map
+
+    gm = yard_map(5)
+    for d in gm.dynamic:
+        d.phase = None  # drawn from the seed, as bench yards does
+    ep = simulate(gm, local="dwa", seed=7, config={"preset": "robot"})
+    assert ep.reason == "goal" and ep.collisions == 0, ep.events[-5:]
+    assert ep.min_clearance_dynamic > 0.0
+    assert any(e["kind"] == "evade" for e in ep.events)  # it did have to evade
