@@ -36,6 +36,9 @@ CHROMIUM_ARGS = [
     "--disable-default-apps",
 ]
 VIEWPORT = {"width": 1400, "height": 900}
+#: Pages that outlive a test: each module's shared page (`Live.shared`). Every other page is closed after its
+#: test (`close_pages_after_each_test`).
+KEPT_PAGES: list = []
 
 
 def free_port() -> int:
@@ -133,9 +136,12 @@ class Live:
     _shared: tuple[object, object] | None = None
 
     def shared(self, browser) -> tuple[object, object]:
-        """The module's one page (opening a page costs seconds with software WebGL), back on the Map tab."""
+        """The module's one page (opening a page costs seconds with software WebGL), back on the Map tab.
+        It stays open from test to test of the module (`close_pages_after_each_test` keeps it) and is closed
+        before the module's server stops (`close_shared`)."""
         if self._shared is None or self._shared[0].is_closed():
             self._shared = self.open(browser)
+            KEPT_PAGES.append(self._shared[0])
         page, client = self._shared
         for btn in page.locator(".mantine-Notification-closeButton").all():  # earlier tests' notifications
             with contextlib.suppress(Exception):
@@ -148,6 +154,16 @@ class Live:
     @staticmethod
     def wait_for(pred, timeout: float = 20.0, what: str = "condition") -> None:
         wait_for(pred, timeout, what)
+
+    def close_shared(self) -> None:
+        """Close the module's shared page (before its server stops: see `close_pages_after_each_test`)."""
+        if self._shared is not None:
+            page = self._shared[0]
+            if page in KEPT_PAGES:
+                KEPT_PAGES.remove(page)
+            with contextlib.suppress(Exception):
+                page.close()
+            self._shared = None
 
     @staticmethod
     def shot(page, name: str) -> Path:
@@ -208,6 +224,23 @@ def shot(page, name: str) -> Path:
     return path
 
 
+@pytest.fixture(autouse=True)
+def close_pages_after_each_test(request) -> Iterator[None]:
+    """Close the pages a test opened, but the module's shared one. A page left open keeps rendering in
+    software WebGL: an idle dashboard page costs ~0.35 of a core, and a page whose server has stopped ~1.9
+    cores (its reconnect loop and overlay), measured here; left open, they had made the later browser tests
+    3-7x slower in the suite than alone."""
+    yield
+    if "browser" not in request.fixturenames:
+        return
+    b = request.getfixturevalue("browser")
+    for ctx in list(b.contexts):
+        for page in list(ctx.pages):
+            if page not in KEPT_PAGES:
+                with contextlib.suppress(Exception):
+                    page.close()
+
+
 @pytest.fixture(scope="module")
 def live(tmp_path_factory) -> Iterator[Live]:
     from app.dashboard.state import DashboardConfig
@@ -228,5 +261,6 @@ def live(tmp_path_factory) -> Iterator[Live]:
     lv = Live(server, dash, f"http://127.0.0.1:{port}/?token={token}")
     lv.idle()
     yield lv
+    lv.close_shared()  # before the server stops: a page of a stopped server spins (see above)
     dash.close()
     server.stop()
