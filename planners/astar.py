@@ -69,11 +69,15 @@ def grid_search(pg: PlanningGrid, heuristic: str, corner: str) -> Search:
 
 @register("astar", AStarConfig, "traditional A* (Eq. 1), 8-connected")
 class AStar(GridPlanner):
+    reads_radius = 1  # the kernel reads the 8 neighbours of each expanded cell, nothing else
+
     def search(self, pg: PlanningGrid, t0: float) -> Search:
         return grid_search(pg, self.config.heuristic, self.config.corner)
 
 
 @register("dijkstra", DijkstraConfig, "Dijkstra (A* with H = 0), 8-connected")
 class Dijkstra(GridPlanner):
+    reads_radius = 1
+
     def search(self, pg: PlanningGrid, t0: float) -> Search:
         return grid_search(pg, "zero", self.config.corner)

@@ -29,6 +29,7 @@ from .grid import GridMap
 from .metrics import path_length, path_metrics
 from .planning_grid import PlanningGrid, crossings_along, planning_grid
 from .result import PlanResult, PlanStatus
+from .search_memo import SearchMemo
 from .warmup import ensure_for
 
 #: The path metrics of a result without a path (`planners.metrics`).
@@ -117,6 +118,11 @@ class GridPlanner:
 
     name: ClassVar[str]
     config_cls: ClassVar[type]
+    #: The Chebyshev radius (cells) of what `search` reads around each cell it expands, if that is all it
+    #: reads (traditional A* and Dijkstra: 1, the 8 neighbours); None when it reads farther (a summed-area
+    #: table, lines of sight, random samples). With a radius a `SearchMemo` can prove an edit left the
+    #: search unchanged (`planners.search_memo`).
+    reads_radius: ClassVar[int | None] = None
 
     def __init__(self, config: Any | None = None):
         self.config = config if config is not None else self.config_cls()
@@ -130,12 +136,33 @@ class GridPlanner:
         start (for a planner with a wall-time budget)."""
         raise NotImplementedError
 
-    def plan(self, gm: GridMap, start=None, goal=None, layers: Sequence[Layer] | None = None) -> PlanResult:
+    def plan(
+        self,
+        gm: GridMap,
+        start=None,
+        goal=None,
+        layers: Sequence[Layer] | None = None,
+        memo: SearchMemo | None = None,
+    ) -> PlanResult:
         """Plan on the planning grid `layers` build (default: `planners.costmap.default_layers()`; add
-        `planners.costmap.InflationLayer` last to plan for the robot's size)."""
+        `planners.costmap.InflationLayer` last to plan for the robot's size).
+
+        With a `memo` (a planner with `reads_radius` only), a search that an edit provably left unchanged is
+        reused instead of run again: the result is then the same, bit for bit, except its metric
+        ``search_reused`` (True) and its ``time_ms``, which stays that of the search it reuses (the planner's
+        time on this map, so that Table II's time row still compares the planners)."""
         ensure_for(self.name)
         t0 = time.perf_counter()
         pg = planning_grid(gm, start, goal, layers)
-        s = self.search(pg, t0)
-        elapsed = (time.perf_counter() - t0) * 1e3
-        return build_result(self.name, gm, pg, s, elapsed)
+        key = (self.name, self.config, layers is None, tuple(repr(x) for x in layers or ()))
+        hit = memo.lookup(key, pg, self.reads_radius) if memo is not None and self.reads_radius else None
+        if hit is not None:
+            s, elapsed = hit
+        else:
+            s = self.search(pg, t0)
+            elapsed = (time.perf_counter() - t0) * 1e3
+            if memo is not None and self.reads_radius:
+                memo.store(key, pg, s, elapsed)
+        res = build_result(self.name, gm, pg, s, elapsed)
+        res.metrics["search_reused"] = hit is not None
+        return res

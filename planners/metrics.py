@@ -8,7 +8,12 @@
 - ``min_clearance``: the smallest Euclidean distance from the final path to the boundary of a blocked cell
   (known obstacle or impassable step), in grid units; ``None`` when the map has no obstacle.
   ``min_clearance_m`` is the same in metres.
-- ``time_ms``: wall time of search plus smoothing, in milliseconds (not including JIT compilation).
+- ``time_ms``: wall time of search plus smoothing, in milliseconds (not including JIT compilation). A
+  search reused by a `planners.search_memo.SearchMemo` (``search_reused`` True) keeps the ``time_ms`` of the
+  search it reuses: the same search, so the planner's time on this map.
+- ``search_reused``: True when the search was not run again because the map edit since the memoised search
+  changed no cell it read (`planners.search_memo`; the dashboard's traditional A* and Dijkstra); the path,
+  counts and costs are then those of that search, bit for bit, and the path's metrics are recomputed.
 - ``budget_exhausted`` (``visgraph``): present, and True, only when its ``time_budget_ms`` ran out before
   the search finished, so ``found`` is False without proving there is no path.
 - ``above_optimum_pct`` (shown in the dashboard's Planning tab as "Above the shortest possible path"):

@@ -11,7 +11,9 @@
    `InputLimits.max_cells`, is measured with the limit raised in the benchmark's process, and says so). Per size `--repeats` fresh processes with the
    map field cache (`planners.map_cache`) on and as many with it off, interleaved: the load (until the
    loaded map's paths are drawn and the client has received its last frame of the load), the edits (median
-   over every edit of every process), the bytes one websocket client receives and the process's peak RSS, and the
+   over every edit of every process: `--size-edits` random free cells, how many of them left the traditional
+   A*'s search unchanged so that it was reused, `planners.search_memo`, and as many cells of the traditional
+   A*'s path, which both planners must search again), the bytes one websocket client receives and the process's peak RSS, and the
    off/on ratios measured in the same run; and, before and after the runs, whether the machine had a free
    core (`free_core_ratio`: an edit's planners run on threads, which gains only then) and its load average.
 """
@@ -203,23 +205,44 @@ def large_map(n: int, cache: bool = True, edits: int = 3, redraw_timeout: float 
         load_poll_s = time.perf_counter() - t0 - 1.0
         rng = np.random.default_rng(n)
         free = np.argwhere(dash.state.gm.cells == Cell.FREE)
-        times, sent = [], []
-        for _ in range(edits):
-            y, x = (int(v) for v in free[rng.integers(len(free))])
+        # two kinds of edit: a random free cell (most are far from where the traditional A* searched, and
+        # its search is reused, `planners.search_memo`), and a free cell on the traditional A*'s path (the
+        # edit an operator makes to block a route: both planners search again)
+        times: dict[str, list[float]] = {"random": [], "path": []}
+        sent: list[float] = []
+        reused: list[bool] = []
+
+        def one_edit(x: int, y: int, kind: str) -> None:
             b1 = client.bytes_received
             drawn.clear()
             t1 = time.perf_counter()
             res = dash.state.apply_tool(Tool.OBSTACLE, (x, y))
             target["v"] = dash.state.version
             if not res.changed:
-                continue
-            times.append(time.perf_counter() - t1 if drawn.wait(redraw_timeout) else float("nan"))
+                return
+            times[kind].append(time.perf_counter() - t1 if drawn.wait(redraw_timeout) else float("nan"))
+            out = dash.planning.outcome
+            base = out.results.get("astar") if out is not None else None
+            if kind == "random":
+                reused.append(bool(base is not None and base.metrics.get("search_reused")))
             client.quiet(0.3)
             sent.append(client.bytes_received - b1)
             drawn.clear()
             dash.state.undo()
             target["v"] = dash.state.version
             drawn.wait(redraw_timeout)
+
+        for _ in range(edits):
+            y, x = (int(v) for v in free[rng.integers(len(free))])
+            one_edit(x, y, "random")
+        for _ in range(edits):
+            out = dash.planning.outcome
+            base = out.results.get("astar") if out is not None else None
+            if base is None or not base.found or len(base.raw_path) < 3:
+                break
+            cells = base.raw_path[1:-1]
+            x, y = (int(v) for v in cells[rng.integers(len(cells))])
+            one_edit(x, y, "path")
         client.quiet(0.3)
         return {
             "size": n,
@@ -233,8 +256,10 @@ def large_map(n: int, cache: bool = True, edits: int = 3, redraw_timeout: float 
             "load_paths_s": load_paths,
             "load_bytes": load_bytes,
             "edit_bytes": float(np.median(sent)) if sent else float("nan"),
-            "edit_to_redraw_s": float(np.median(times)) if times else float("nan"),
-            "edit_times_s": times,
+            "edit_to_redraw_s": float(np.median(times["random"])) if times["random"] else float("nan"),
+            "edit_times_s": times["random"],
+            "path_edit_times_s": times["path"],
+            "random_edits_reused": reused,
             "cache_counts": CACHE.counts(),
             "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
         }
@@ -243,6 +268,10 @@ def large_map(n: int, cache: bool = True, edits: int = 3, redraw_timeout: float 
         dash.close()
         server.stop()
         drafts.cleanup()
+
+
+def _median(xs: list[float]) -> float:
+    return float(np.median(xs)) if xs else float("nan")
 
 
 def _one(n: int, cache: bool, edits: int) -> dict | None:
@@ -321,6 +350,9 @@ def _sizes(args: argparse.Namespace) -> int:
                 "load_mb": float(np.median([r["load_bytes"] for r in rs])) / 1e6,
                 "edit_s": float(np.median([t for r in rs for t in r["edit_times_s"]])),
                 "edits": sum(len(r["edit_times_s"]) for r in rs),
+                "path_edit_s": _median([t for r in rs for t in r.get("path_edit_times_s", [])]),
+                "path_edits": sum(len(r.get("path_edit_times_s", [])) for r in rs),
+                "reused": sum(sum(r.get("random_edits_reused", [])) for r in rs),
                 "edit_kb": float(np.median([r["edit_bytes"] for r in rs])) / 1e3,
                 "peak_rss_mib": float(max(r["peak_rss_mib"] for r in rs)),
                 "cache_counts": rs[-1]["cache_counts"],
@@ -343,7 +375,7 @@ def _sizes(args: argparse.Namespace) -> int:
     )
     print(
         f"{'size':>11}{'cache':>6}{'drawn as':>9}{'load s':>8}{'poll s':>8}{'sent MB':>9}{'peak RSS MiB':>14}"
-        f"{'edit->redraw s':>16}{'edits':>7}{'edit sent kB':>14}"
+        f"{'edit->redraw s':>16}{'edits':>7}{'reused':>8}{'on path s':>11}{'edits':>7}{'edit sent kB':>14}"
     )
     above = []
     for row in summary:
@@ -357,11 +389,13 @@ def _sizes(args: argparse.Namespace) -> int:
                 f"{row['size']:>5}x{row['size']:<5}{tag:>6}{'tiles' if r['textured'] else 'mesh':>9}"
                 f"{r['load_s']:>8.2f}{r['load_poll_s']:>8.2f}{r['load_mb']:>9.1f}"
                 f"{r['peak_rss_mib']:>14.0f}{r['edit_s']:>16.3f}"
-                f"{r['edits']:>7}{r['edit_kb']:>14.0f}"
+                f"{r['edits']:>7}{r['reused']:>8}{r['path_edit_s']:>11.3f}{r['path_edits']:>7}{r['edit_kb']:>14.0f}"
             )
     print(
         "(load s: until the client received the load's last frame; poll s: the figure before 25 Dec 2026, "
-        "the end of a once-a-second quiet check minus a second, up to 1 s more)"
+        "the end of a once-a-second quiet check minus a second, up to 1 s more; edit->redraw: a random free "
+        "cell painted, of which `reused` left the traditional A*'s search unchanged (planners.search_memo); "
+        "on path: a cell of the traditional A*'s path painted, both planners search again)"
     )
     if above:
         sizes = ", ".join(f"{n}x{n}" for n in above)

@@ -23,6 +23,7 @@ from planners.metrics import above_optimum_pct
 from planners.params import ParamError
 from planners.registry import make_planner
 from planners.result import PlanResult
+from planners.search_memo import SearchMemo
 
 from .text import html_text
 from .worker import LatestWorker  # noqa: F401  (re-exported: the plan workers are LatestWorkers)
@@ -34,6 +35,8 @@ class PlanRequest:
     gm: GridMap
     planners: tuple[str, ...]
     overrides: dict[str, dict[str, Any]] = field(default_factory=dict)
+    # the Planning panel's memo of searches an edit may leave unchanged (None: every planner searches)
+    memo: SearchMemo | None = None
 
 
 @dataclass
@@ -73,7 +76,7 @@ def _plan_one(name: str, req: PlanRequest, cost: CrossingCostConfig) -> tuple[Pl
     and a pool thread does not inherit the submitter's context."""
     try:
         with use_cost_config(cost):  # the Parameters tab's "crossing_cost" group
-            return make_planner(name, req.overrides.get(name) or None).plan(req.gm), None
+            return make_planner(name, req.overrides.get(name) or None).plan(req.gm, memo=req.memo), None
     except (MapError, ParamError) as e:
         return None, str(e)
     except Exception as e:  # a planner bug: say so in one line, keep the traceback for the log
@@ -183,6 +186,10 @@ PLANNER_TITLES = {
 }
 
 
+#: Appended to a Time cell whose search was reused (`planners.search_memo`; metric ``search_reused``).
+REUSED_MARK = " (reused)"
+
+
 def reduction_pct(base: float | None, new: float | None) -> float | None:
     """The paper's "percentage reduction", (base - new) / base * 100; None if base is 0 or missing."""
     if base is None or new is None:
@@ -241,7 +248,10 @@ def metrics_rows(
             return "…"
         if not r.found:
             return str(r.metrics.get(key, "—")) if key == "expanded" else "no path"
-        return _fmt(r.metrics.get(key), dec)
+        text = _fmt(r.metrics.get(key), dec)
+        if key == "time_ms" and r.metrics.get("search_reused"):
+            text += REUSED_MARK  # the edit left this search unchanged: its time is that search's
+        return text
 
     rows = []
     for key, label, dec in TABLE2_ROWS:

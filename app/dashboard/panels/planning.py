@@ -18,6 +18,7 @@ from typing import Any
 import viser
 
 from planners.grid import GridMap
+from planners.search_memo import SearchMemo
 
 from ..context import PanelContext
 from ..palette import planner_colour
@@ -70,6 +71,9 @@ class PlanningPanel:
         self._extra_seq = itertools.count(1)
         self._main_outcome: tuple[int, PlanOutcome] | None = None
         self._extra_outcome: tuple[int, PlanOutcome] | None = None
+        # searches an edit provably left unchanged are reused (planners.search_memo): on a site map, the
+        # traditional A*'s ~0.4 s search after an edit far from where it searched
+        self.memo = SearchMemo()
         self._build()
 
     # ------------------------------------------------------------------------------------- GUI
@@ -185,7 +189,7 @@ class PlanningPanel:
             version, gm = self.state.snapshot()
             overrides = {g: dict(v) for g, v in self.state.overrides.items()}
         main = tuple(n for n in (BASE, IMPROVED) if n in self.planner_names)
-        self.worker.submit(version, PlanRequest(gm, main, overrides))
+        self.worker.submit(version, PlanRequest(gm, main, overrides, self.memo))
         self.request_extras(version, gm, overrides)
 
     def request_extras(
@@ -196,7 +200,7 @@ class PlanningPanel:
             with self.state.lock:
                 version, gm = self.state.snapshot()
                 overrides = {g: dict(v) for g, v in self.state.overrides.items()}
-        job = (version, PlanRequest(gm, self.extra_planners(), overrides))
+        job = (version, PlanRequest(gm, self.extra_planners(), overrides, self.memo))
         self.extra_worker.submit(next(self._extra_seq), job)
 
     def _deliver(self, version: int, outcome: PlanOutcome) -> None:
