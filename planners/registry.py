@@ -61,7 +61,6 @@ class Planner(Protocol):
         start: tuple[int, int] | None = None,
         goal: tuple[int, int] | None = None,
         layers: Any = None,  # the planning grid's layers (planners.costmap); None: the default ones
-        memo: Any = None,  # a planners.search_memo.SearchMemo (used by planners with `reads_radius`)
     ) -> PlanResult: ...
 
 

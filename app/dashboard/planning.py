@@ -76,7 +76,10 @@ def _plan_one(name: str, req: PlanRequest, cost: CrossingCostConfig) -> tuple[Pl
     and a pool thread does not inherit the submitter's context."""
     try:
         with use_cost_config(cost):  # the Parameters tab's "crossing_cost" group
-            return make_planner(name, req.overrides.get(name) or None).plan(req.gm, memo=req.memo), None
+            planner = make_planner(name, req.overrides.get(name) or None)
+            if req.memo is not None and getattr(planner, "reads_radius", None):  # planners.base.GridPlanner
+                return planner.plan(req.gm, memo=req.memo), None
+            return planner.plan(req.gm), None  # any registered planner: plan(gm) is the whole protocol
     except (MapError, ParamError) as e:
         return None, str(e)
     except Exception as e:  # a planner bug: say so in one line, keep the traceback for the log

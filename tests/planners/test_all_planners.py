@@ -37,6 +37,7 @@ COMMON_KEYS = {
     "min_clearance",
     "min_clearance_m",
     "time_ms",
+    "search_reused",
     "cost",
 }
 #: Config values documented to break the collision rule in one known way: the paper's baseline A*

@@ -35,7 +35,9 @@ def test_local_pool_keeps_order_reuses_workers_and_raises_task_errors():
         assert pool.map(_square, range(7)) == [x * x for x in range(7)]
         pids = set(pool.map(_pid, range(6)))
         assert os.getpid() not in pids and 1 <= len(pids) <= 2
-        assert set(pool.map(_pid, range(6))) == pids  # the same forked workers serve the next batch
+        assert (
+            set(pool.map(_pid, range(6))) <= pids
+        )  # no new worker: the forked ones serve the next batch (which of them take the tiny jobs is up to the scheduler)
         with pytest.raises(BatchError, match="ValueError: two is not allowed"):
             pool.map(_boom, range(5))
         assert pool.map(_square, [3]) == [9]  # still usable after a failed batch
