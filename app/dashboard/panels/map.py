@@ -211,8 +211,11 @@ class MapPanel:
         """Another map was loaded (or uploaded, cleared, generated): every tab's "Save as" field follows it,
         so that a save never writes the new map under the old map's file name."""
         name = self._default_save_name()
-        for field in list(self._save_fields.values()):
-            field.value = name
+        for cid, field in list(self._save_fields.items()):
+            try:
+                field.value = name
+            except RuntimeError:  # the tab closed: viser removed its field before our disconnect callback ran
+                self._save_fields.pop(cid, None)
 
     def drop_save_field(self, client: viser.ClientHandle) -> None:
         self._save_fields.pop(client.client_id, None)

@@ -234,3 +234,32 @@ def test_a_burst_with_lost_and_repeated_clicks_ends_as_painted_and_drawn_as_the_
     dash.tool.value = TOOL_LABELS[Tool.OBSTACLE]
     st.clear()
     wait_drawn(dash)
+
+
+def test_a_map_loads_while_a_closing_tab_still_has_its_save_field():
+    """A tab closes: viser removes its "Save as" field at once, our disconnect callback drops it later. A map
+    loaded in between had raised (`RuntimeError: Cannot assign to 'value' on a removed GuiTextHandle`) out
+    of the load, seen in a browser test that closed its page and loaded a map. The load must succeed, and
+    the other tab's field follow the new map."""
+    from app.dashboard.wsclient import ViserWsClient
+    from tests.support import wait_until
+
+    gm = GridMap(cells=np.zeros((8, 8), np.uint8), resolution=1.0, start=(0, 0), goal=(7, 7), name="first")
+    server, dash = create_dashboard(gm, port=free_port())
+    clients = [ViserWsClient(server.get_port()), ViserWsClient(server.get_port())]
+    try:
+        wait_until(lambda: len(dash._save_fields) == 2, what="both tabs' Save as fields")
+        closing, staying = sorted(dash._save_fields)
+        dash._save_fields[closing].remove()  # what viser does when the tab's connection ends
+        other = GridMap(
+            cells=np.zeros((9, 9), np.uint8), resolution=1.0, start=(0, 0), goal=(8, 8), name="other"
+        )
+        assert dash.state.load_map(other).ok
+        assert closing not in dash._save_fields
+        assert dash._save_fields[staying].value == "other.yaml"
+        assert dash.state.gm.name == "other"
+    finally:
+        for c in clients:
+            c.close()
+        dash.close()
+        server.stop()
