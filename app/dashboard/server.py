@@ -49,6 +49,9 @@ from .uploads import UploadGuard
 from .widgets import param_groups
 
 AMBIENT_INTENSITY = 2.4
+#: Seconds after a page's automatic fit in which a camera report that looks elsewhere refits it (the
+#: page's own initial camera may arrive after the fit), `DashboardServer._keep_fitted`.
+REFIT_GRACE_S = 3.0
 
 
 def _to(owner: str, name: str) -> property:
@@ -104,6 +107,9 @@ class Dashboard:
             fit_view=lambda client: self.fit_view(client),
         )
         self._setup_scene()
+        #: per client id, the last fitted view: (canvas width, height, field of view, look-at, when), which
+        #: `_keep_fitted` keeps right while the page settles
+        self._fitted: dict[int, tuple[int, int, float, np.ndarray, float]] = {}
         self.bridge = PageBridge(server)  # which tab each page shows (viser does not say)
         self.fit_button = server.gui.add_button(
             "Fit view",
@@ -171,6 +177,7 @@ class Dashboard:
         server.on_client_connect(guard_client(self.shortcuts.install))
         server.on_client_disconnect(self.map_panel.drop_save_field)
         server.on_client_disconnect(self.bridge.drop_client)
+        server.on_client_disconnect(lambda client: self._fitted.pop(client.client_id, None))
         self.bridge.on(self._on_page_event)
         self.planning.request_plan()
 
@@ -208,18 +215,52 @@ class Dashboard:
             self.playback.params_changed()
         self.planning.request_plan()
 
-    def reset_camera(self, client: viser.ClientHandle) -> np.ndarray:
+    def reset_camera(self, client: viser.ClientHandle, when: float | None = None) -> np.ndarray:
         """Point a client's camera at the whole map from above, left of the control panel (`geo.fit_camera`
-        for the client's canvas size); returns the camera position set."""
+        for the client's canvas size); returns the camera position set. The fit is kept right while the
+        page settles (`_keep_fitted`; `when`: the time of the fit it corrects, which keeps its grace time)."""
         gm = self.state.gm
         cam = client.camera
         pos, look = geo.fit_camera(
             gm.width, gm.height, gm.resolution, cam.fov, cam.image_width, cam.image_height
         )
+        # The up direction first: viser's client applies it by keeping the camera's current position, so
+        # sent after the position it stopped the position's short transition where it was, and the view
+        # ended between the old one and the fitted one (seen in a browser test: at 0.6 of the distance)
+        cam.up_direction = (0.0, 0.0, 1.0)
         cam.position = pos
         cam.look_at = look
-        cam.up_direction = (0.0, 0.0, 1.0)
+        self._fitted[client.client_id] = (
+            cam.image_width,
+            cam.image_height,
+            cam.fov,
+            np.asarray(look, dtype=float),
+            time.monotonic() if when is None else when,
+        )
         return pos
+
+    def _keep_fitted(self, cam: viser.CameraHandle) -> None:
+        """Keep a page's automatic fit (`reset_camera`) right while the page settles. The fit is computed
+        from the page's first camera report, and the page can change after it: its canvas size or field of
+        view (viser's default until the server's initial camera arrives: a fit for 75° instead of 50° put the
+        camera at 0.6 of the distance), or the server's initial camera, applied after the fit (another
+        look-at). So: a report with another canvas size or field of view refits while the page still looks
+        at the fitted point, and within `REFIT_GRACE_S` of the fit a report with another look-at refits too.
+        Reports during the page's transition to the fitted position (same look-at, moving position) do not;
+        a view the user has moved elsewhere after the grace time is left alone."""
+        client = cam.client
+        entry = self._fitted.get(client.client_id)
+        if entry is None or cam.image_width <= 0 or cam.image_height <= 0:
+            return
+        w, h, fov, look, when = entry
+        ours = bool(np.allclose(cam.look_at, look, atol=1e-3))
+        resized = (cam.image_width, cam.image_height) != (w, h) or abs(cam.fov - fov) > 1e-6
+        early = time.monotonic() - when <= REFIT_GRACE_S
+        if (resized and (ours or early)) or (early and not ours):
+            with contextlib.suppress(Exception):  # the page may be closing
+                self.reset_camera(client, when=when)
+        elif not ours:
+            self._fitted.pop(client.client_id, None)  # the user has moved the view
 
     def fit_view(self, client: viser.ClientHandle | None) -> None:
         """The "Fit view" action: the view of the tab the client shows -- the crossing from the side on the
@@ -261,6 +302,7 @@ class Dashboard:
                 with contextlib.suppress(Exception):
                     if client.camera.image_width > 0:
                         self.reset_camera(client)
+                        client.camera.on_update(self._keep_fitted)
                         return
                 time.sleep(0.05)
 

@@ -105,6 +105,23 @@ class Live:
                 btn.click(timeout=2000)
         return page, client
 
+    def wait_fitted(self, client, timeout: float = 60.0) -> None:
+        """Wait until the client's camera shows the whole map from above (`geo.fit_camera` for its canvas),
+        as the server sets it for a new tab: until then the page may still show viser's default view, and
+        cell positions projected through the camera would not match a screenshot."""
+        gm = self.dash.state.gm
+
+        def fitted() -> bool:
+            cam = client.camera
+            pos, look = geo.fit_camera(
+                gm.width, gm.height, gm.resolution, cam.fov, cam.image_width, cam.image_height
+            )
+            return bool(
+                np.allclose(cam.position, pos, atol=1e-3) and np.allclose(cam.look_at, look, atol=1e-3)
+            )
+
+        wait_for(fitted, timeout, "the new tab's camera to be fitted to the map")
+
     def idle(self) -> None:
         """Wait until the paths of the state's current version are drawn, the extra planners' included."""
         wait_for(

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import io as pyio
 import math
+import time
 
 import numpy as np
 from PIL import Image
@@ -14,7 +15,7 @@ from PIL import Image
 from app.dashboard import geometry as geo
 from planners.grid import Cell, GridMap
 
-from .conftest import ARTIFACTS
+from .conftest import ARTIFACTS, main_canvas_box
 from .test_dashboard_browser import _shown_kind
 
 N = 2000  # 4 M cells at 0.05 m (100 m x 100 m, issue 13's site): far above texture_above_cells (65 536)
@@ -95,6 +96,7 @@ def test_markers_and_paths_are_readable_at_five_centimetres_and_a_fine_mesh_has_
     page, client = live.open(browser)
     try:
         live.idle()
+        live.wait_fitted(client)  # a screenshot and a projection through viser's default view would differ
         assert not dash.textured  # a mesh: 24 000 cells
         shots: list[np.ndarray] = []
 
@@ -136,6 +138,7 @@ def test_a_large_map_is_drawn_as_tiles_the_right_way_up_and_a_click_edits_its_ce
     page, client = live.open(browser)  # a new tab: its camera is fitted to the large map
     try:
         live.idle()
+        live.wait_fitted(client)
         assert dash._grid_handle is None  # no per-cell mesh instances
         # square tiles of TEXTURE_TILE_CELLS cells cover 2000 x 2000
         assert len(dash._tiles) == math.ceil(2000 / geo.TEXTURE_TILE_CELLS) ** 2
@@ -175,3 +178,40 @@ def test_a_large_map_is_drawn_as_tiles_the_right_way_up_and_a_click_edits_its_ce
         page.close()
         st.load_map(before)
         live.idle()
+
+
+def test_a_resized_window_keeps_the_fitted_view_and_a_moved_view_is_left_alone(live, browser):
+    """A new tab is fitted to the map for its canvas (`Dashboard.reset_camera`); when the window changes
+    size and the view is still the fitted one, it is fitted again for the new canvas (the expected view is
+    `geo.fit_camera` for the size the page reports). Once the user has looked elsewhere, after the grace
+    time, a resize leaves the view alone."""
+    from app.dashboard.server import REFIT_GRACE_S
+
+    page, client = live.open(browser)
+    try:
+        live.idle()
+        live.wait_fitted(client)
+        w0 = client.camera.image_width
+        page.set_viewport_size({"width": 1100, "height": 800})
+        live.wait_for(lambda: client.camera.image_width != w0, what="the page to report its new canvas size")
+        live.wait_fitted(client)  # fitted for the new canvas
+        time.sleep(REFIT_GRACE_S + 0.5)
+        fitted = np.asarray(client.camera.look_at, float)
+        box = main_canvas_box(page)  # the user pans the view: a right-button drag on the map
+        x, y = box["x"] + box["width"] * 0.3, box["y"] + box["height"] * 0.5
+        page.mouse.move(x, y)
+        page.mouse.down(button="right")
+        for k in range(1, 11):
+            page.mouse.move(x + 12 * k, y + 6 * k)
+        page.mouse.up(button="right")
+        live.wait_for(
+            lambda: not np.allclose(client.camera.look_at, fitted, atol=1e-2), what="the page to report the pan"
+        )
+        time.sleep(1.0)  # the pan's damping settles
+        look = np.asarray(client.camera.look_at, float)
+        page.set_viewport_size({"width": 1300, "height": 850})
+        live.wait_for(lambda: client.camera.image_width != 1100, what="the second resize to be reported")
+        time.sleep(1.0)
+        assert np.allclose(client.camera.look_at, look, atol=1e-3), client.camera.look_at
+    finally:
+        page.close()
