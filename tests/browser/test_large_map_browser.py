@@ -205,7 +205,8 @@ def test_a_resized_window_keeps_the_fitted_view_and_a_moved_view_is_left_alone(l
             page.mouse.move(x + 12 * k, y + 6 * k)
         page.mouse.up(button="right")
         live.wait_for(
-            lambda: not np.allclose(client.camera.look_at, fitted, atol=1e-2), what="the page to report the pan"
+            lambda: not np.allclose(client.camera.look_at, fitted, atol=1e-2),
+            what="the page to report the pan",
         )
         time.sleep(1.0)  # the pan's damping settles
         look = np.asarray(client.camera.look_at, float)
