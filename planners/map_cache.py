@@ -92,10 +92,19 @@ def edit_windows(old: np.ndarray, new: np.ndarray) -> list[Window]:
         return []
     y0, y1, x0, x1 = box
     if (y1 - y0) * (x1 - x0) > SCATTER_MIN_AREA:
-        ys, xs = np.nonzero(diff[y0:y1, x0:x1])
-        if len(ys) <= SCATTER_MAX_CELLS:
+        part = diff[y0:y1, x0:x1]
+        # counted before listed: a new map differs in millions of cells (np.nonzero of them: 30-90 ms at 4096²)
+        if np.count_nonzero(part) <= SCATTER_MAX_CELLS:
+            ys, xs = np.nonzero(part)
             return [(int(y) + y0, int(y) + y0 + 1, int(x) + x0, int(x) + x0 + 1) for y, x in zip(ys, xs)]
     return [box]
+
+
+#: An edit whose windows cover more than this share of the map (another map of the same size, loaded or
+#: generated) is computed in full instead of updated: an update of the summed-area table over the whole map
+#: costs about twice its computation (the change's own prefix sums), and a window with a reach computes the
+#: whole map anyway.
+FULL_SHARE = 0.5
 
 
 def grow(window: Window, by: int, shape: tuple[int, int]) -> Window:
@@ -142,6 +151,15 @@ class FieldCache:
                 if not windows:
                     self.hits += 1
                     return e.value
+                if sum((y1 - y0) * (x1 - x0) for y0, y1, x0, x1 in windows) > FULL_SHARE * source.size:
+                    # another map of the same size: computing it in full is cheaper than an update
+                    value = np.asarray(spec.compute(source))
+                    value.flags.writeable = False
+                    e.source[...] = source
+                    e.value = value
+                    e.version += 1
+                    self.full += 1
+                    return value
                 value = e.value
                 # the cache's entry and getrefcount's argument: anyone else holds the previous version
                 if sys.getrefcount(value) > 3:

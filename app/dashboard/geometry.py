@@ -77,7 +77,7 @@ def instance_to_cell(index: int, width: int) -> tuple[int, int]:
 
 def cell_colours(gm: GridMap) -> np.ndarray:
     """Per-instance colours (N, 3) uint8 of the grid mesh, instance order as `instance_positions`."""
-    return colours_of(gm.cells, gm.heights).reshape(-1, 3)
+    return np.ascontiguousarray(colours_of(gm.cells, gm.heights)).reshape(-1, 3)
 
 
 #: The colour of each cell kind, indexed by the kind's value (steps are shaded by height below).
@@ -87,9 +87,20 @@ _KIND_COLOURS[Cell.OBSTACLE] = COLOURS["obstacle"]
 _KIND_COLOURS[Cell.UNKNOWN] = COLOURS["unknown"]
 
 
+#: `_KIND_COLOURS` packed one colour per uint32 (r, g, b, 0 in memory order): one 4-byte gather per cell
+#: instead of a 3-byte fancy index, 6x faster on a 4096² map (27 vs 160 ms).
+_KIND_RGB0 = (
+    _KIND_COLOURS[:, 0].astype("<u4")
+    | (_KIND_COLOURS[:, 1].astype("<u4") << 8)
+    | (_KIND_COLOURS[:, 2].astype("<u4") << 16)
+)
+
+
 def colours_of(cells: np.ndarray, heights: np.ndarray) -> np.ndarray:
-    """The colours [H, W, 3] uint8 of a block of cells (a whole map, or the window an edit changed)."""
-    out = _KIND_COLOURS[cells]
+    """The colours [H, W, 3] uint8 of a block of cells (a whole map, or the window an edit changed): a new,
+    writable array (a strided view of its own packed buffer: `np.ascontiguousarray` it where contiguity
+    matters)."""
+    out = _KIND_RGB0[cells].view(np.uint8).reshape(*cells.shape, 4)[..., :3]
     st = cells == Cell.STEP
     if st.any():
         frac = np.clip(heights[st] / STEP_SHADE_MAX_M, 0.0, 1.0)[:, None]

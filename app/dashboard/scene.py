@@ -56,7 +56,7 @@ class MapScene:
         scene = self.server.scene
         shape = (gm.width, gm.height, gm.resolution)
         if self.grid_shape != shape:
-            self._build_grid(gm, geo.cell_colours(gm))
+            self._build_grid(gm, geo.colours_of(gm.cells, gm.heights))
         elif self.tiles:
             self._update_tiles(gm)
         else:
@@ -124,7 +124,7 @@ class MapScene:
             h.on_click(guard(self._on_click))
             h.on_drag("left")(guard(self._on_drag))
             self.tiles[(x0, x1, y0, y1)] = h
-        self._tile_image = image.copy()
+        self._tile_image = image  # `colours_of` made it for this draw: kept, and updated by `_update_tiles`
         self._tile_cells = (gm.cells.copy(), gm.heights.copy())
 
     def _update_tiles(self, gm: GridMap) -> None:
@@ -161,13 +161,15 @@ class MapScene:
                 self.tiles_sent += 1
 
     def _build_grid(self, gm: GridMap, colours: np.ndarray) -> None:
+        """The grid: image tiles above `texture_above_cells`, else one mesh instance per cell; `colours`
+        [H, W, 3] from `geo.colours_of` (the tiles keep it)."""
         scene = self.server.scene
         r = gm.resolution
         u = geo.display_unit(gm.width, gm.height, r)
         n = gm.width * gm.height
         self._clear_grid_nodes()
         if n > self.texture_above_cells:
-            self._build_tiles(gm, colours.reshape(gm.height, gm.width, 3))
+            self._build_tiles(gm, colours)
         else:
             v, f = geo.quad_mesh()
             wxyz = np.zeros((n, 4), dtype=np.float32)
@@ -179,7 +181,7 @@ class MapScene:
                 faces=f,
                 batched_wxyzs=wxyz,
                 batched_positions=geo.instance_positions(gm.width, gm.height, r),
-                batched_colors=colours,
+                batched_colors=np.ascontiguousarray(colours).reshape(-1, 3),  # instance order
                 lod="off",
                 side="double",
                 cast_shadow=False,

@@ -388,6 +388,8 @@ class AppState:
     def __post_init__(self) -> None:
         self.lock = threading.RLock()
         self.version = 0
+        #: the last `snapshot`'s copy: (version, the map object copied, the copy)
+        self._snap: tuple[int, GridMap, GridMap] | None = None
         #: Set by the dashboard: takes the autosave of a map above `DEFER_AUTOSAVE_CELLS` cells (a
         #: `DraftWriter.request`, which later calls `autosave_now`); None: every autosave is synchronous.
         self.autosave_later: Callable[[], None] | None = None
@@ -423,9 +425,26 @@ class AppState:
             fn(reason)
 
     def snapshot(self) -> tuple[int, GridMap]:
-        """A consistent copy of the map and its version, for a worker or a view."""
+        """A consistent copy of the map and its version, for a worker or a view. Readers only: the cell and
+        height arrays are copied once per version and shared by every snapshot of that version (a new map
+        was copied four times, by the map's redraw, both plans and the extra planners: 0.6 s at 4096²);
+        each snapshot has its own `GridMap` and list of dynamic obstacles. Edits change the state's map,
+        never a snapshot."""
         with self.lock:
-            return self.version, self.gm.copy()
+            snap = self._snap
+            if snap is None or snap[0] != self.version or snap[1] is not self.gm:
+                snap = self._snap = (self.version, self.gm, self.gm.copy())
+            shared = snap[2]
+            return self.version, GridMap(
+                cells=shared.cells,
+                resolution=shared.resolution,
+                start=shared.start,
+                goal=shared.goal,
+                heights=shared.heights,
+                dynamic=[DynamicObstacle(list(d.path), d.speed, d.radius, d.phase) for d in shared.dynamic],
+                name=shared.name,
+                origin=shared.origin,
+            )
 
     def _changed(self, reason: str = "map") -> None:
         # Called with the lock held: bump the version; listeners run after release, then the autosave.

@@ -44,6 +44,7 @@ def test_incremental_updates_equal_full_recomputation(seed, edits, gain, radius,
 
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(mc, "SCATTER_MIN_AREA", 16 if big else 10**9)
+        mp.setattr(mc, "FULL_SHARE", 2.0)  # every edit an update, however large (`FULL_SHARE` below)
         _check_edit_sequence(seed, edits, gain, radius)
 
 
@@ -244,3 +245,26 @@ def test_threads_asking_for_one_field_at_once_compute_it_once():
     np.testing.assert_array_equal(out[1], repulsive_field(m, 1.0, 1.5))
     np.testing.assert_array_equal(out[2], repulsive_field(m2, 1.0, 1.5))
     np.testing.assert_array_equal(held, before)
+
+
+def test_another_map_of_the_same_size_is_computed_in_full_and_equals_the_definition():
+    """An edit covering more than `FULL_SHARE` of the map (a new map loaded) is computed in full, not
+    updated; a small edit after it is an update again. Oracles: the brute-force table and the field's own
+    full computation."""
+    from planners.map_cache import FULL_SHARE
+
+    rng = np.random.default_rng(7)
+    a = rng.random((40, 50)) < 0.2
+    b = rng.random((40, 50)) < 0.2  # differs almost everywhere: its box is the whole map
+    assert FULL_SHARE < 1.0
+    cache = FieldCache()
+    rep = repulsive_spec(2.0, 1.5)
+    cache.get(SAT_FIELD, a), cache.get(rep, a)
+    np.testing.assert_array_equal(cache.get(SAT_FIELD, b), _brute_sat(b))
+    np.testing.assert_array_equal(cache.get(rep, b), repulsive_field(b, 2.0, 1.5))
+    assert cache.counts() == {"full": 4, "incremental": 0, "hits": 0}
+    c = b.copy()
+    c[3, 4] = not c[3, 4]
+    np.testing.assert_array_equal(cache.get(SAT_FIELD, c), _brute_sat(c))
+    assert cache.counts() == {"full": 4, "incremental": 1, "hits": 0}
+    assert cache.version(SAT_FIELD) == 2  # the distinct sources it has held after the first

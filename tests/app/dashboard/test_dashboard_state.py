@@ -465,3 +465,26 @@ def test_two_users_strokes_do_not_mix():
     st.undo()
     assert (st.gm.cells == Cell.FREE).all()
     assert not st.can_undo
+
+
+def test_snapshots_of_one_version_share_one_copy_that_later_edits_never_change():
+    """`AppState.snapshot` copies the map once per version: two snapshots of a version share its arrays
+    (their own `GridMap` and obstacle list), while an edit, an undo and a new map each give a new copy and
+    leave every earlier snapshot as it was (the invariant the workers rely on)."""
+    st = AppState(small_map())
+    v1, a = st.snapshot()
+    _, b = st.snapshot()
+    assert a is not b and a.cells is b.cells and a.heights is b.heights and a.dynamic is not b.dynamic
+    assert a.cells is not st.gm.cells
+    before = a.cells.copy()
+    assert st.apply_tool(Tool.OBSTACLE, (4, 3)).changed
+    v2, c = st.snapshot()
+    assert v2 > v1 and c.cells is not a.cells
+    assert c.cells[3, 4] == Cell.OBSTACLE
+    np.testing.assert_array_equal(a.cells, before)  # the earlier snapshot did not see the edit
+    st.undo()
+    _, d = st.snapshot()
+    assert d.cells[3, 4] == Cell.FREE and c.cells[3, 4] == Cell.OBSTACLE
+    assert st.load_map(empty_map(10, 8, start=(1, 1), goal=(8, 6), resolution=0.5)).ok
+    _, e = st.snapshot()
+    assert e.start == (1, 1) and d.start == (0, 0)
