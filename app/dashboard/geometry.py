@@ -115,6 +115,16 @@ def colours_of(cells: np.ndarray, heights: np.ndarray) -> np.ndarray:
 #: PNG encoding is the tile's: 256² costs a quarter of 512² (about 20 ms instead of 80 ms of CPU on this
 #: machine), while a 4096² map is still only 256 tiles.
 TEXTURE_TILE_CELLS = 256
+#: Above this many cells the tiles are twice as wide (`tile_side`): at 4096² the 256 tiles of 256² cost
+#: about 1.7 ms each in viser's scene node bookkeeping alone (0.44 s of a 3 s load); 64 tiles of 512² cost a
+#: quarter of that, and an edit re-encodes a 512² tile (~6 ms instead of ~1.5 ms).
+LARGE_TILES_ABOVE_CELLS = 2048 * 2048
+
+
+def tile_side(width: int, height: int) -> int:
+    """The side, in cells, of a width x height map's image tiles."""
+    return TEXTURE_TILE_CELLS * (2 if width * height > LARGE_TILES_ABOVE_CELLS else 1)
+
 
 #: Markers (start, goal, dynamic obstacles, crossings) are sized in "display units" of metres: one cell, but
 #: never less than the map's larger side divided by this. The first view shows the map's larger side across
@@ -152,8 +162,10 @@ def point_precision(width: int, height: int, resolution: float) -> str:
     return "float32" if max(width, height) * resolution > 32.0 else "float16"
 
 
-def tiles(width: int, height: int, tile: int = TEXTURE_TILE_CELLS) -> list[tuple[int, int, int, int]]:
-    """The image tiles (x0, x1, y0, y1) of a width x height map: cells x0..x1-1, y0..y1-1, row-major."""
+def tiles(width: int, height: int, tile: int | None = None) -> list[tuple[int, int, int, int]]:
+    """The image tiles (x0, x1, y0, y1) of a width x height map: cells x0..x1-1, y0..y1-1, row-major; squares
+    of `tile_side` cells unless `tile` is given."""
+    tile = tile_side(width, height) if tile is None else tile
     return [
         (x0, min(x0 + tile, width), y0, min(y0 + tile, height))
         for y0 in range(0, height, tile)

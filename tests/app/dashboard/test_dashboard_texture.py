@@ -105,3 +105,17 @@ def test_an_edit_resends_only_the_changed_tile():
         client.close()
         dash.close()
         server.stop()
+
+
+def test_tiles_cover_every_cell_once_and_are_twice_as_wide_above_the_large_tile_threshold():
+    """Hand-worked: 2048² (at the threshold) is 8 x 8 tiles of 256; one cell more than the threshold, e.g.
+    2049 x 2048, is 5 x 4 tiles of 512 (the last column one cell wide); either way every cell once."""
+    assert geo.LARGE_TILES_ABOVE_CELLS == 2048 * 2048
+    for (w, h), side, count in (((2048, 2048), 256, 64), ((2049, 2048), 512, 20), ((4096, 4096), 512, 64)):
+        ts = geo.tiles(w, h)
+        assert geo.tile_side(w, h) == side and len(ts) == count
+        cover = np.zeros((h, w), np.int8)
+        for x0, x1, y0, y1 in ts:
+            assert x1 - x0 <= side and y1 - y0 <= side
+            cover[y0:y1, x0:x1] += 1
+        assert (cover == 1).all()
