@@ -144,13 +144,15 @@ class GridMap:
         return blocked
 
     # ----------------------------------------------------------------------------------------- edits
-    def copy(self) -> GridMap:
+    def copy(self, arrays: bool = True) -> GridMap:
+        """A copy with its own list of dynamic obstacles; `arrays` False shares the cell and height arrays
+        (for readers of a map that nobody edits in place: `AppState.snapshot`)."""
         return GridMap(
-            cells=self.cells.copy(),
+            cells=self.cells.copy() if arrays else self.cells,
             resolution=self.resolution,
             start=self.start,
             goal=self.goal,
-            heights=self.heights.copy(),
+            heights=self.heights.copy() if arrays else self.heights,
             dynamic=[DynamicObstacle(list(d.path), d.speed, d.radius, d.phase) for d in self.dynamic],
             name=self.name,
             origin=self.origin,

@@ -125,6 +125,13 @@ def local_update(spec: FieldSpec, value: np.ndarray, source: np.ndarray, window:
     value[out[0] : out[1], out[2] : out[3]] = part[oy : oy + out[1] - out[0], ox : ox + out[3] - out[2]]
 
 
+def _computed(spec: FieldSpec, source: np.ndarray) -> np.ndarray:
+    """The field of `spec` computed in full, read-only."""
+    value = np.asarray(spec.compute(source))
+    value.flags.writeable = False
+    return value
+
+
 class FieldCache:
     """Map-derived fields per spec (see the module docstring); thread-safe; at most `max_entries` specs."""
 
@@ -153,8 +160,7 @@ class FieldCache:
                     return e.value
                 if sum((y1 - y0) * (x1 - x0) for y0, y1, x0, x1 in windows) > FULL_SHARE * source.size:
                     # another map of the same size: computing it in full is cheaper than an update
-                    value = np.asarray(spec.compute(source))
-                    value.flags.writeable = False
+                    value = _computed(spec, source)
                     e.source[...] = source
                     e.value = value
                     e.version += 1
@@ -177,8 +183,7 @@ class FieldCache:
                 e.version += 1
                 self.incremental += 1
                 return value
-            value = np.asarray(spec.compute(source))
-            value.flags.writeable = False
+            value = _computed(spec, source)
             self._entries[spec.key] = _Entry(source.copy(), value)
             self._entries.move_to_end(spec.key)
             while len(self._entries) > self.max_entries:

@@ -434,17 +434,7 @@ class AppState:
             snap = self._snap
             if snap is None or snap[0] != self.version or snap[1] is not self.gm:
                 snap = self._snap = (self.version, self.gm, self.gm.copy())
-            shared = snap[2]
-            return self.version, GridMap(
-                cells=shared.cells,
-                resolution=shared.resolution,
-                start=shared.start,
-                goal=shared.goal,
-                heights=shared.heights,
-                dynamic=[DynamicObstacle(list(d.path), d.speed, d.radius, d.phase) for d in shared.dynamic],
-                name=shared.name,
-                origin=shared.origin,
-            )
+            return self.version, snap[2].copy(arrays=False)
 
     def _changed(self, reason: str = "map") -> None:
         # Called with the lock held: bump the version; listeners run after release, then the autosave.
